@@ -7,7 +7,7 @@ target_link_libraries(alight_core INTERFACE Eigen3::Eigen fmt::fmt)
 target_compile_features(alight_core INTERFACE cxx_std_20)
 
 # In dependency order.
-set(ALIGHT_MODULES camera render ellipse pose landpad perception drone sim estimation control mission scenario report ardrone ardrone_sim slam)
+set(ALIGHT_MODULES camera render ellipse pose landpad perception drone sim estimation slam control mission scenario report ardrone ardrone_sim)
 set(ALIGHT_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build (for partial builds)")
 set(ALIGHT_PRESENT_MODULES "")
 foreach(module ${ALIGHT_MODULES})
