@@ -244,4 +244,11 @@ std::optional<ConfigCommand> decode_config(const AtCommand& c) {
   return ConfigCommand{std::move(*k), std::move(*v)};
 }
 
+std::optional<ConfigIdsCommand> decode_config_ids(const AtCommand& c) {
+  if (c.name != "CONFIG_IDS" || c.args.size() != 3) return std::nullopt;
+  auto s = c.string_arg(0), u = c.string_arg(1), a = c.string_arg(2);
+  if (!s || !u || !a) return std::nullopt;
+  return ConfigIdsCommand{std::move(*s), std::move(*u), std::move(*a)};
+}
+
 }  // namespace alight::ardrone

@@ -7,8 +7,6 @@
 namespace alight::ardrone {
 namespace {
 
-constexpr const char* kVideoChannelKey = "video:video_channel";
-const char* video_channel_value(CameraId id) { return id == CameraId::kFront ? "0" : "1"; }
 constexpr int kPollMs = 20;  // how often the receiving threads look at their stop flag
 
 }  // namespace
@@ -52,17 +50,23 @@ std::string DriverParams::validate() const {
   if (handshake_resend_ns <= 0) return "handshake_resend must be positive";
   if (link_lost_after_ns <= 0) return "link_lost_after must be positive";
   if (address.port_base < 1 || address.port_base > 65535 - 6) return "port base out of range";
+  if (!config_ids.session.empty()) {
+    const auto hex8 = [](const std::string& s) {
+      return s.size() == 8 && s.find_first_not_of("0123456789abcdefABCDEF") == std::string::npos;
+    };
+    if (!hex8(config_ids.session) || !hex8(config_ids.user) || !hex8(config_ids.application))
+      return "multiconfig ids (session, profile, application) must be 8 hex digits each";
+  }
   return {};
 }
 
 ArdroneDrone::ArdroneDrone(DriverParams params)
     : params_(std::move(params)),
       t0_(std::chrono::steady_clock::now()),
-      scheduler_(params_.scheduler),
-      navdata_clock_(LinkClockParams{2e-4, 2048 * kNsPerSecond, params_.navdata_prior_delay_ns}),
-      video_clock_(LinkClockParams{2e-4, 0, params_.video_prior_delay_ns}),
-      requested_camera_(params_.initial_camera),
-      streaming_camera_(params_.initial_camera) {}
+      scheduler_(params_.scheduler, params_.config_ids),
+      decoder_(InputDecoderParams{params_.initial_camera, params_.navdata_prior_delay_ns,
+                                  params_.video_prior_delay_ns}),
+      requested_camera_(params_.initial_camera) {}
 
 TimeNs ArdroneDrone::now_ns() const {
   return std::chrono::duration_cast<std::chrono::nanoseconds>(std::chrono::steady_clock::now() -
@@ -104,6 +108,13 @@ Status ArdroneDrone::open() {
   at_socket_ = std::move(*at_sock);
   navdata_socket_ = std::move(*nav_sock);
 
+  if (const ConfigIds& ids = params_.config_ids; !ids.session.empty()) {
+    // Select (creating if needed) the session, then the profile and the application; every
+    // CONFIG after this carries the same CONFIG_IDS.
+    scheduler_.queue_config("custom:session_id", ids.session);
+    scheduler_.queue_config("custom:profile_id", ids.user);
+    scheduler_.queue_config("custom:application_id", ids.application);
+  }
   scheduler_.queue_config("general:navdata_demo", params_.full_navdata ? "FALSE" : "TRUE");
   scheduler_.queue_config(kVideoChannelKey, video_channel_value(params_.initial_camera));
   running_ = true;
@@ -152,9 +163,8 @@ void ArdroneDrone::emergency() {
 void ArdroneDrone::select_camera(CameraId id) {
   std::lock_guard lock(mutex_);
   if (id == requested_camera_) return;
-  requested_camera_ = id;
+  requested_camera_ = id;  // the decoder starts the switch when the CONFIG goes out
   scheduler_.queue_config(kVideoChannelKey, video_channel_value(id));
-  switch_phase_ = SwitchPhase::kAwaitAck;
 }
 
 CameraId ArdroneDrone::selected_camera() const {
@@ -171,9 +181,13 @@ LinkState ArdroneDrone::link_state() const {
 DriverStats ArdroneDrone::stats() const {
   std::lock_guard lock(mutex_);
   DriverStats s = stats_;
-  s.navdata = receiver_.stats();
-  s.last_state_bits = last_state_bits_;
-  s.navdata_round_trip = navdata_clock_.has_round_trip();
+  const InputDecoderStats d = decoder_.stats();
+  s.navdata = d.navdata;
+  s.last_state_bits = d.last_state_bits;
+  s.navdata_round_trip = d.navdata_round_trip;
+  s.navdata_delay_ms = d.navdata_delay_ms;
+  s.video_delay_ms = d.video_delay_ms;
+  s.frames_dropped += d.frames_dropped;
   return s;
 }
 
@@ -197,7 +211,6 @@ DroneInputs ArdroneDrone::spin(TimeNs dt_ns) {
 }
 
 void ArdroneDrone::command_loop() {
-  AtParser parser;  // reads back what the scheduler sends, for round trips and camera switches
   TimeNs next = now_ns();
   while (running_) {
     const TimeNs now = now_ns();
@@ -205,23 +218,16 @@ void ArdroneDrone::command_loop() {
     {
       std::lock_guard lock(mutex_);
       datagrams = scheduler_.tick(now);
-      for (const auto& g : datagrams)
-        for (const auto& c : parser.parse(g)) {
-          if (c.name != "CONFIG") continue;
-          const auto cfg = decode_config(c);
-          if (!cfg) continue;
-          const std::string kv = cfg->key + "=" + cfg->value;
-          if (!config_sent_ns_ || kv != config_in_flight_) {
-            config_sent_ns_ = now;  // the first send of this key: a resend only widens the bound
-            config_in_flight_ = kv;
-          }
-        }
+      // Read back for round trips and camera switches.
+      for (const auto& g : datagrams) decoder_.on_at_sent(g, now);
     }
-    for (const auto& g : datagrams)
+    for (const auto& g : datagrams) {
+      if (params_.tap.at) params_.tap.at(now, g);
       if (at_socket_.send_to(g, at_remote_)) {
         std::lock_guard lock(mutex_);
         ++stats_.at_datagrams_sent;
       }
+    }
     next += params_.command_period_ns;
     const TimeNs after = now_ns();
     if (next < after) next = after;  // fell behind: no burst
@@ -252,49 +258,20 @@ void ArdroneDrone::navdata_loop() {
       ++stats_.foreign_packets;
       continue;
     }
+    if (params_.tap.navdata) params_.tap.navdata(t_arrival, buf);
     handle_navdata(buf, t_arrival);
   }
 }
 
 void ArdroneDrone::handle_navdata(std::span<const std::uint8_t> bytes, TimeNs t_arrival_ns) {
   std::lock_guard lock(mutex_);
-  const auto pkt = receiver_.accept(bytes);
-  if (!pkt) return;
-  const std::uint32_t prev_bits = last_state_bits_;
-  last_state_bits_ = pkt->state;
-  scheduler_.on_navdata(t_arrival_ns, pkt->state);
+  auto decoded = decoder_.on_navdata(bytes, t_arrival_ns);
+  if (!decoded) return;
+  scheduler_.on_navdata(t_arrival_ns, decoded->packet.state);
   if (!first_navdata_ns_) first_navdata_ns_ = t_arrival_ns;
   last_navdata_ns_ = t_arrival_ns;
-
-  // Capture time: the drone's time option through the link clock, else arrival - delay.
-  TimeNs t_capture;
-  std::optional<TimeNs> drone_ns;
-  if (pkt->time_raw) {
-    drone_ns = s_to_ns(navdata_time_s(*pkt->time_raw));
-    t_capture = navdata_clock_.on_arrival(*drone_ns, t_arrival_ns);
-  } else {
-    t_capture = t_arrival_ns - (navdata_clock_.synced() ? navdata_clock_.last_delay_ns()
-                                                        : params_.navdata_prior_delay_ns);
-  }
-  stats_.navdata_delay_ms = ns_to_ms(t_arrival_ns - t_capture);
-
-  // The acknowledgement of the CONFIG in flight: a round trip, and maybe a camera switch.
-  const bool ack_now = pkt->state & state_bits::kCommandAck;
-  const bool ack_before = prev_bits & state_bits::kCommandAck;
-  if (ack_now && !ack_before && config_sent_ns_) {
-    if (drone_ns) navdata_clock_.on_round_trip(*config_sent_ns_, *drone_ns);
-    const std::string wanted =
-        fmt::format("{}={}", kVideoChannelKey, video_channel_value(requested_camera_));
-    if (switch_phase_ == SwitchPhase::kAwaitAck && config_in_flight_ == wanted) {
-      switch_phase_ = SwitchPhase::kAwaitIdr;
-      switch_ack_capture_ns_ = t_capture;  // frames captured after this are the new camera's
-    }
-    config_sent_ns_.reset();
-    config_in_flight_.clear();
-  }
-
-  if (pkt->demo) {  // bootstrap packets (no demo option) only carry the state
-    pending_navdata_.push_back(to_navdata_message(*pkt, t_capture, t_arrival_ns));
+  if (decoded->message) {  // bootstrap packets (no demo option) only carry the state
+    pending_navdata_.push_back(std::move(*decoded->message));
     if (pending_navdata_.size() > 4000) pending_navdata_.erase(pending_navdata_.begin());
   }
 }
@@ -321,6 +298,7 @@ void ArdroneDrone::video_loop() {
       if (n < 0) break;  // the drone closed the stream: reconnect
       if (n == 0) continue;
       const TimeNs t_arrival = now_ns();
+      if (params_.tap.video) params_.tap.video(t_arrival, buf);
       parser.push(buf);
       while (auto f = parser.next()) handle_video_frame(*f, t_arrival, **decoder);
       std::lock_guard lock(mutex_);
@@ -334,31 +312,7 @@ void ArdroneDrone::handle_video_frame(const PaveFrame& f, TimeNs t_arrival_ns,
                                       H264Decoder& decoder) {
   std::vector<cv::Mat> pictures = decoder.decode(f.payload);  // slow: outside the lock
   std::lock_guard lock(mutex_);
-  const TimeNs ts_ns = static_cast<TimeNs>(f.header.timestamp_ms) * kNsPerMs;
-  TimeNs t_capture = video_clock_.on_arrival(ts_ns, t_arrival_ns);
-  if (auto g = navdata_clock_.to_ground(ts_ns);
-      g && *g <= t_arrival_ns && t_arrival_ns - *g <= kNsPerSecond)
-    t_capture = *g;  // the PaVE timestamp and the navdata time share the drone's clock
-  stats_.video_delay_ms = ns_to_ms(t_arrival_ns - t_capture);
-
-  if (switch_phase_ == SwitchPhase::kAwaitIdr) {
-    const bool idr = f.header.frame_type == static_cast<std::uint8_t>(PaveFrameType::kIdr);
-    const bool stale_wait = t_arrival_ns - switch_ack_capture_ns_ > 3 * kNsPerSecond;
-    if ((idr && t_capture > switch_ack_capture_ns_) || stale_wait) {
-      streaming_camera_ = requested_camera_;
-      switch_phase_ = SwitchPhase::kIdle;
-    } else {
-      stats_.frames_dropped += pictures.size();
-      return;
-    }
-  }
-  for (auto& img : pictures) {
-    VideoFrame v;
-    v.t_capture_ns = t_capture;
-    v.t_arrival_ns = t_arrival_ns;
-    v.frame_number = f.header.frame_number;
-    v.camera = streaming_camera_;
-    v.image = std::move(img);
+  for (auto& v : decoder_.on_video_frame(f.header, std::move(pictures), t_arrival_ns)) {
     pending_frames_.push_back(std::move(v));
     ++stats_.frames_delivered;
   }

@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <utility>
+
 #include "alight/ardrone/navdata.h"
 #include "alight/ardrone/pave.h"
 
@@ -209,12 +211,50 @@ void ArdroneEmulator::handle_at(const AtCommand& c) {
     ref_emergency_ = r->emergency;
   } else if (c.name == "PCMD" || c.name == "PCMD_MAG") {
     if (const auto p = decode_pcmd(c)) sim_->set_command(to_drone_command(*p));
+  } else if (c.name == "CONFIG_IDS") {
+    preceding_ids_ = decode_config_ids(c);
+    return;  // applies to the next command only when that is a CONFIG
   } else if (c.name == "CONFIG") {
-    if (const auto cfg = decode_config(c)) handle_config(cfg->key, cfg->value);
+    const auto ids = std::exchange(preceding_ids_, std::nullopt);
+    const auto cfg = decode_config(c);
+    if (!cfg) return;
+    // Multiconfig: selecting ids needs a CONFIG_IDS that names them; once a session is
+    // selected, every CONFIG needs a CONFIG_IDS with the current ids.
+    const bool selects = cfg->key == "custom:session_id" || cfg->key == "custom:profile_id" ||
+                         cfg->key == "custom:application_id";
+    bool accepted = true;
+    if (selects) {
+      const std::string named = !ids                                     ? std::string()
+                                : cfg->key == "custom:session_id"        ? ids->session
+                                : cfg->key == "custom:profile_id"        ? ids->user
+                                                                         : ids->application;
+      accepted = ids && named == cfg->value &&
+                 (active_ids_.session.empty() || cfg->key == "custom:session_id" ||
+                  ids->session == active_ids_.session);
+    } else if (!active_ids_.session.empty()) {
+      accepted = ids && *ids == active_ids_;
+    }
+    if (!accepted) {
+      std::lock_guard lock(mutex_);
+      ++stats_.configs_ignored;
+      return;
+    }
+    if (cfg->key == "custom:session_id") {
+      active_ids_ = ConfigIdsCommand{cfg->value, "00000000", "00000000"};
+      std::lock_guard lock(mutex_);
+      stats_.session_id = cfg->value;
+    } else if (cfg->key == "custom:profile_id") {
+      active_ids_.user = cfg->value;
+    } else if (cfg->key == "custom:application_id") {
+      active_ids_.application = cfg->value;
+    }
+    if (selects) log(fmt::format("multiconfig: {} = {}", cfg->key, cfg->value));
+    handle_config(cfg->key, cfg->value);
   } else if (c.name == "CTRL") {
     if (c.int_arg(0) == kCtrlAckControlMode) ack_ = false;
   }
-  // CONFIG_IDS, COMWDG, FTRIM: accepted; the simulator's watchdog follows the PCMDs.
+  preceding_ids_.reset();
+  // COMWDG, FTRIM: accepted; the simulator's watchdog follows the PCMDs.
 }
 
 void ArdroneEmulator::handle_config(const std::string& key, const std::string& value) {

@@ -3,14 +3,19 @@
 // and the emulator dying mid-flight. Bounded waits; random port bases, retried when taken.
 #include "alight/ardrone_sim/emulator.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 #include <functional>
+#include <map>
+#include <thread>
 #include <random>
 
 #include "alight/ardrone/driver.h"
+#include "alight/ardrone/flight_recording.h"
 
 namespace alight::ardrone {
 namespace {
@@ -170,6 +175,128 @@ TEST(ArdroneEmulator, KilledMidFlightTheDriverReportsTheLossAndLands) {
   ASSERT_TRUE(f.until(3.0, [&] { return f.link_lost; }));
   EXPECT_NE(drone->link_state(), LinkState::kOk);
   ASSERT_TRUE(f.until(3.0, [&] { return drone->link_state() == LinkState::kSilentLand; }));
+}
+
+// Multiconfig: the driver selects a session (CONFIG_IDS before every CONFIG); the emulator
+// ignores CONFIGs without the session's ids, so the camera switch working proves the ids went
+// out. The raw traffic is recorded through the tap, and the offline replay stamps the navdata
+// and labels the frames as the live driver did.
+TEST(ArdroneEmulator, MulticonfigSessionAndARecordingThatReplaysLikeTheLiveLink) {
+  auto emu = start_emulator();
+  ASSERT_TRUE(emu) << "no free port base";
+  const std::string dir =
+      (std::filesystem::temp_directory_path() / fmt::format("alight-emu-rec-{}", ::getpid()))
+          .string();
+  std::filesystem::remove_all(dir);
+  auto recorder = FlightRecorder::open(dir);
+  ASSERT_TRUE(recorder.ok()) << recorder.error();
+
+  std::map<std::uint32_t, TimeNs> live_navdata;  // sequence -> capture time
+  std::map<std::uint32_t, std::pair<CameraId, TimeNs>> live_frames;
+  {
+    DriverParams p;
+    p.address.host = "127.0.0.1";
+    p.address.port_base = emu->port_base();
+    p.config_ids = {"1a2b3c4d", "5e6f7a8b", "9c0d1e2f"};
+    p.tap = (*recorder)->tap();
+    auto d = ArdroneDrone::connect(p);
+    ASSERT_TRUE(d.ok()) << d.error();
+    ArdroneDrone& drone = **d;
+    Flight f(drone);
+    auto until = [&](double seconds, const std::function<bool()>& pred) {
+      const TimeNs end = drone.now_ns() + s_to_ns(seconds);
+      while (drone.now_ns() < end) {
+        DroneInputs in = drone.spin(30 * kNsPerMs);
+        for (const auto& m : in.navdata) live_navdata[m.sequence] = m.t_capture_ns;
+        for (const auto& v : in.frames) live_frames[v.frame_number] = {v.camera, v.t_capture_ns};
+        f.frames = std::move(in.frames);
+        if (pred()) return true;
+      }
+      return false;
+    };
+    ASSERT_TRUE(until(4.0, [&] { return !emu->stats().bootstrap && !live_frames.empty(); }));
+    drone.select_camera(CameraId::kBottom);
+    ASSERT_TRUE(until(5.0, [&] {
+      for (const auto& v : f.frames)
+        if (v.camera == CameraId::kBottom) return true;
+      return false;
+    }));
+    until(0.3, [] { return false; });
+  }
+  (*recorder)->close();
+  const EmulatorStats es = emu->stats();
+  EXPECT_EQ(es.session_id, "1a2b3c4d");
+  EXPECT_EQ(es.configs_ignored, 0u);
+  EXPECT_FALSE(es.demo_mode);
+
+  auto rec = load_flight_recording(dir);
+  ASSERT_TRUE(rec.ok()) << rec.error();
+  std::map<std::uint32_t, TimeNs> replay_navdata;
+  std::map<std::uint32_t, std::pair<CameraId, TimeNs>> replay_frames;
+  ReplaySink sink;
+  sink.navdata = [&](const DecodedNavdata& n, TimeNs) {
+    if (n.message) replay_navdata[n.message->sequence] = n.message->t_capture_ns;
+  };
+  sink.frame = [&](VideoFrame v) { replay_frames[v.frame_number] = {v.camera, v.t_capture_ns}; };
+  auto st = replay_flight_recording(*rec, ReplayParams{}, sink);
+  ASSERT_TRUE(st.ok()) << st.error();
+  EXPECT_TRUE(st->decoder.navdata_round_trip);
+
+  // Every message the live driver delivered is in the replay with the same capture time (the
+  // threads' interleaving can move a time by the few microseconds between two arrivals).
+  ASSERT_GT(live_navdata.size(), 100u);
+  std::size_t exact = 0;
+  for (const auto& [seq, t] : live_navdata) {
+    const auto it = replay_navdata.find(seq);
+    ASSERT_NE(it, replay_navdata.end()) << seq;
+    EXPECT_LE(std::abs(it->second - t), kNsPerMs) << seq;
+    if (it->second == t) ++exact;
+  }
+  EXPECT_GE(exact, live_navdata.size() * 9 / 10);
+  ASSERT_GT(live_frames.size(), 5u);
+  bool bottom = false;
+  for (const auto& [n, cam_t] : live_frames) {
+    const auto it = replay_frames.find(n);
+    ASSERT_NE(it, replay_frames.end()) << n;
+    EXPECT_EQ(it->second.first, cam_t.first) << n;
+    EXPECT_LE(std::abs(it->second.second - cam_t.second), kNsPerMs) << n;
+    bottom = bottom || cam_t.first == CameraId::kBottom;
+  }
+  EXPECT_TRUE(bottom);
+  std::filesystem::remove_all(dir);
+}
+
+TEST(ArdroneEmulator, MulticonfigIgnoresConfigsWithoutTheSessionIds) {
+  auto emu = start_emulator();
+  ASSERT_TRUE(emu) << "no free port base";
+  auto at = net::Socket::udp_bind({});
+  ASSERT_TRUE(at.ok());
+  const net::Endpoint to{0x7F000001u, static_cast<std::uint16_t>(emu->port_base() + 6)};
+  AtEncoder enc;
+  auto send = [&](const std::vector<std::string>& cmds) {
+    for (const auto& g : pack_at_datagrams(cmds)) ASSERT_TRUE(at->send_to(g, to));
+  };
+  auto wait_for = [&](const std::function<bool(const EmulatorStats&)>& pred) {
+    for (int i = 0; i < 200; ++i) {
+      if (pred(emu->stats())) return true;
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return false;
+  };
+  // Selecting a session without CONFIG_IDS naming it is ignored.
+  send({enc.config("custom:session_id", "aaaaaaaa")});
+  ASSERT_TRUE(wait_for([](const EmulatorStats& s) { return s.configs_ignored == 1; }));
+  EXPECT_EQ(emu->stats().session_id, "");
+  send({enc.config_ids("aaaaaaaa", "bbbbbbbb", "cccccccc"), enc.config("custom:session_id", "aaaaaaaa")});
+  ASSERT_TRUE(wait_for([](const EmulatorStats& s) { return s.session_id == "aaaaaaaa"; }));
+  // Now a plain CONFIG is ignored, one with the current ids applied.
+  const auto configs_before = emu->stats().configs;
+  send({enc.config("general:navdata_demo", "TRUE")});
+  ASSERT_TRUE(wait_for([](const EmulatorStats& s) { return s.configs_ignored == 2; }));
+  EXPECT_EQ(emu->stats().configs, configs_before);
+  send({enc.config_ids("aaaaaaaa", "00000000", "00000000"), enc.config("general:navdata_demo", "TRUE")});
+  ASSERT_TRUE(wait_for([&](const EmulatorStats& s) { return s.configs == configs_before + 1; }));
+  EXPECT_EQ(emu->stats().configs_ignored, 2u);
 }
 
 }  // namespace

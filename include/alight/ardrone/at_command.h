@@ -148,4 +148,11 @@ struct ConfigCommand {
 };
 std::optional<ConfigCommand> decode_config(const AtCommand& c);
 
+/// AT*CONFIG_IDS decoded: session, user (profile) and application ids.
+struct ConfigIdsCommand {
+  std::string session, user, application;
+  bool operator==(const ConfigIdsCommand&) const = default;
+};
+std::optional<ConfigIdsCommand> decode_config_ids(const AtCommand& c);
+
 }  // namespace alight::ardrone

@@ -26,8 +26,17 @@
 // (the drone restarts its encoder on a switch), which starts the new camera's label.
 //
 // Packets from any address other than the drone's are ignored (counted).
+//
+// Multiconfig: with config_ids set, the driver first selects that session, profile and
+// application (CONFIG custom:session_id / profile_id / application_id) and sends AT*CONFIG_IDS
+// before every CONFIG, as a drone in multiconfig mode requires.
+//
+// Recording: a RawLinkTap sees every navdata datagram from the drone, every chunk of TCP video
+// bytes and every AT datagram sent, with their times, before any parsing
+// (`alight ardrone record`; InputDecoder replays them offline).
 
 #include <atomic>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -36,6 +45,7 @@
 
 #include "alight/ardrone/at_scheduler.h"
 #include "alight/ardrone/h264.h"
+#include "alight/ardrone/input_decoder.h"
 #include "alight/ardrone/link_clock.h"
 #include "alight/ardrone/navdata.h"
 #include "alight/ardrone/net.h"
@@ -58,6 +68,14 @@ struct DroneAddress {
 /// Parses `ardrone://HOST[:PORTBASE]` (PORTBASE default 5550). Errors name the URL.
 Result<DroneAddress> parse_drone_url(std::string_view url);
 
+/// Raw traffic, for recordings. Each function is called from one driver thread only (navdata,
+/// video, command thread respectively), outside the driver's lock; keep them quick.
+struct RawLinkTap {
+  std::function<void(TimeNs t_arrival_ns, std::span<const std::uint8_t> datagram)> navdata;
+  std::function<void(TimeNs t_arrival_ns, std::span<const std::uint8_t> bytes)> video;
+  std::function<void(TimeNs t_sent_ns, std::string_view datagram)> at;
+};
+
 struct DriverParams {
   DroneAddress address;
   AtSchedulerParams scheduler;
@@ -72,6 +90,8 @@ struct DriverParams {
   TimeNs navdata_prior_delay_ns = 10 * kNsPerMs;  ///< one-way, before a round trip was measured
   TimeNs video_prior_delay_ns = 60 * kNsPerMs;    ///< encoding + link, when the clocks disagree
   std::size_t max_pending_frames = 30;            ///< frames kept between spins (oldest dropped)
+  ConfigIds config_ids;  ///< multiconfig session/profile/application; empty session: plain CONFIG
+  RawLinkTap tap;        ///< raw traffic for recordings (empty functions: none)
   std::string validate() const;
 };
 
@@ -123,8 +143,6 @@ class ArdroneDrone final : public Drone {
   void handle_video_frame(const PaveFrame& f, TimeNs t_arrival_ns, H264Decoder& decoder);
   void stop_threads();
 
-  enum class SwitchPhase { kIdle, kAwaitAck, kAwaitIdr };
-
   DriverParams params_;
   const std::chrono::steady_clock::time_point t0_;
   net::Endpoint at_remote_, navdata_remote_, video_remote_;
@@ -134,20 +152,12 @@ class ArdroneDrone final : public Drone {
 
   mutable std::mutex mutex_;  // guards everything below
   AtScheduler scheduler_;
-  NavdataReceiver receiver_;
-  LinkClock navdata_clock_, video_clock_;
+  InputDecoder decoder_;  // receiver, link clocks, CONFIG round trips, camera labels
   std::vector<NavdataMessage> pending_navdata_;
   std::vector<VideoFrame> pending_frames_;
   DriverStats stats_;
   std::optional<TimeNs> first_navdata_ns_, last_navdata_ns_;
-  std::uint32_t last_state_bits_ = 0;
-  // The CONFIG in flight (from the datagrams the scheduler produced) for round trips and
-  // camera switches.
-  std::optional<TimeNs> config_sent_ns_;
-  std::string config_in_flight_;
-  CameraId requested_camera_, streaming_camera_;
-  SwitchPhase switch_phase_ = SwitchPhase::kIdle;
-  TimeNs switch_ack_capture_ns_ = 0;  ///< ground time of the packet that acknowledged a switch
+  CameraId requested_camera_;
   TimeNs next_spin_target_ns_ = -1;
 };
 

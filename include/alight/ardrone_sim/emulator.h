@@ -7,8 +7,11 @@
 //   above the last one are dropped as the drone does (1 restarts the count). REF take-off
 //   (rising edge of bit 9, when landed), land (bit 9 clear while airborne), emergency (rising
 //   edge of bit 8); PCMD / PCMD_MAG; CONFIG (sets the command-ack state bit 6 until AT*CTRL=5),
-//   including video:video_channel (0 front, 1 bottom) and general:navdata_demo; CONFIG_IDS,
-//   COMWDG, FTRIM accepted.
+//   including video:video_channel (0 front, 1 bottom) and general:navdata_demo; COMWDG, FTRIM
+//   accepted. Multiconfig as the SDK describes it: CONFIG custom:session_id (then profile_id,
+//   application_id), preceded by CONFIG_IDS naming the new ids, selects a session; once one is
+//   selected, a CONFIG is applied (and acknowledged) only when the CONFIG_IDS just before it
+//   names the current ids, else ignored (counted in configs_ignored).
 // - UDP base+4 (5554): any datagram (the SDK sends 4 bytes) makes its sender the navdata client.
 //   Until general:navdata_demo is set the drone is in bootstrap mode (state bit 11, packets
 //   with the state only, 15 Hz); demo mode (TRUE): demo option at 15 Hz, state bit 10; full mode
@@ -56,6 +59,8 @@ struct EmulatorStats {
   std::uint64_t navdata_sent = 0, navdata_dropped = 0;
   std::uint64_t at_datagrams = 0, at_commands = 0, at_errors = 0, at_stale = 0;
   std::uint64_t configs = 0;
+  std::uint64_t configs_ignored = 0;  ///< multiconfig: no or wrong CONFIG_IDS before them
+  std::string session_id;             ///< the selected multiconfig session (empty: none)
   std::uint64_t frames_sent = 0, frames_skipped = 0;  ///< skipped: the encoder fell behind
   std::uint64_t video_clients = 0;
   double sim_time_s = 0.0;
@@ -126,6 +131,8 @@ class ArdroneEmulator {
   std::optional<std::uint32_t> last_at_sequence_;
   bool ref_takeoff_ = false, ref_emergency_ = false, land_sent_ = false;
   bool ack_ = false;
+  ConfigIdsCommand active_ids_;                   // multiconfig: session empty = not in use
+  std::optional<ConfigIdsCommand> preceding_ids_;  // the CONFIG_IDS just before the next CONFIG
   TimeNs last_slow_navdata_ns_ = -kNsPerSecond;
   FlightState flight_state_ = FlightState::kLanded;
 
