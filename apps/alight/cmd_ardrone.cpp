@@ -1,5 +1,6 @@
-// `alight ardrone decode-navdata FILE [--json]` and `alight ardrone decode-video FILE --out DIR
-// [--json]`: offline decoding of what a real AR.Drone 2.0 (or the emulator) sent.
+// `alight ardrone decode-navdata FILE|DIR [--json]` and `alight ardrone decode-video FILE|DIR
+// --out DIR [--json]`: offline decoding of what a real AR.Drone 2.0 (or the emulator) sent; DIR
+// is a recording folder of `alight ardrone record` (flight_recording.h).
 #include <fmt/format.h>
 
 #include <filesystem>
@@ -8,6 +9,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "alight/ardrone/capture.h"
+#include "alight/ardrone/flight_recording.h"
 #include "alight/ardrone/h264.h"
 #include "alight/ardrone/navdata.h"
 #include "alight/ardrone/pave.h"
@@ -115,7 +117,11 @@ std::string navdata_text(const NavdataPacket& p) {
   return s;
 }
 
-int decode_navdata(const std::string& path, bool as_json) {
+int decode_navdata(const std::string& path_arg, bool as_json) {
+  // A recording folder (`alight ardrone record`): its navdata file.
+  const std::string path = is_flight_recording_dir(path_arg)
+                               ? (std::filesystem::path(path_arg) / recording_files::kNavdata).string()
+                               : path_arg;
   auto file = read_file(path);
   if (!file) return fail(file.error());
   std::vector<NavdataRecord> records;
@@ -163,11 +169,30 @@ int decode_navdata(const std::string& path, bool as_json) {
 }
 
 int decode_video(const std::string& path, const std::string& out_dir, bool as_json) {
+  // The bytes and, for a recording folder, the chunks they arrived in (with their times).
+  std::vector<std::uint8_t> stream;
+  std::vector<VideoChunk> chunks;
   std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec))
-    return fail(fmt::format("{}: no such file", path));
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return fail(fmt::format("{}: cannot open", path));
+  if (std::filesystem::is_directory(path, ec)) {
+    const auto video = std::filesystem::path(path) / recording_files::kVideo;
+    auto bytes = read_file(video.string());
+    if (!bytes) return fail(fmt::format("{}: not a recording with video ({})", path, bytes.error()));
+    stream = std::move(*bytes);
+    const auto index = std::filesystem::path(path) / recording_files::kVideoChunks;
+    auto text = read_file(index.string());
+    if (!text) return fail(text.error());
+    auto parsed = parse_video_chunks(std::string_view(reinterpret_cast<const char*>(text->data()),
+                                                      text->size()),
+                                     stream.size(), index.string());
+    if (!parsed) return fail(parsed.error());
+    chunks = std::move(*parsed);
+  } else {
+    auto bytes = read_file(path);
+    if (!bytes) return fail(bytes.error());
+    stream = std::move(*bytes);
+    for (std::uint64_t off = 0; off < stream.size(); off += 1 << 16)
+      chunks.push_back({-1, off, std::min<std::uint64_t>(1 << 16, stream.size() - off)});
+  }
   std::filesystem::create_directories(out_dir, ec);
   if (ec)
     return fail(fmt::format("{}: cannot create the output folder: {}", out_dir, ec.message()));
@@ -176,8 +201,7 @@ int decode_video(const std::string& path, const std::string& out_dir, bool as_js
 
   PaveParser parser;
   std::size_t frames = 0, decoded_frames = 0;
-  std::vector<std::uint8_t> chunk(1 << 16);
-  auto handle = [&](const PaveFrame& f) -> Status {
+  auto handle = [&](const PaveFrame& f, TimeNs t_arrival_ns) -> Status {
     ++frames;
     const auto pictures = (*decoder)->decode(f.payload);
     bool decoded = false;
@@ -191,28 +215,27 @@ int decode_video(const std::string& path, const std::string& out_dir, bool as_js
     if (decoded) ++decoded_frames;
     const auto type = static_cast<PaveFrameType>(f.header.frame_type);
     if (as_json) {
-      fmt::print("{}\n", json{{"frame_number", f.header.frame_number},
-                              {"frame_type", to_string(type)},
-                              {"timestamp_ms", f.header.timestamp_ms},
-                              {"width", f.header.display_width},
-                              {"height", f.header.display_height},
-                              {"payload_bytes", f.payload.size()},
-                              {"decoded", decoded}}
-                             .dump());
+      json j = {{"frame_number", f.header.frame_number},
+                {"frame_type", to_string(type)},
+                {"timestamp_ms", f.header.timestamp_ms},
+                {"width", f.header.display_width},
+                {"height", f.header.display_height},
+                {"payload_bytes", f.payload.size()},
+                {"decoded", decoded}};
+      if (t_arrival_ns >= 0) j["t_arrival_ns"] = t_arrival_ns;
+      fmt::print("{}\n", j.dump());
     } else {
-      fmt::print("frame {} {} t {} ms {}x{} {} bytes {}\n", f.header.frame_number, to_string(type),
-                 f.header.timestamp_ms, f.header.display_width, f.header.display_height,
-                 f.payload.size(), decoded ? "decoded" : "not decoded");
+      fmt::print("frame {} {} t {} ms {}x{} {} bytes {}{}\n", f.header.frame_number,
+                 to_string(type), f.header.timestamp_ms, f.header.display_width,
+                 f.header.display_height, f.payload.size(), decoded ? "decoded" : "not decoded",
+                 t_arrival_ns >= 0 ? fmt::format(" arrived {:.6f} s", ns_to_s(t_arrival_ns)) : "");
     }
     return Ok{};
   };
-  while (in) {
-    in.read(reinterpret_cast<char*>(chunk.data()), static_cast<std::streamsize>(chunk.size()));
-    const auto n = static_cast<std::size_t>(in.gcount());
-    if (n == 0) break;
-    parser.push(std::span(chunk).first(n));
+  for (const VideoChunk& c : chunks) {
+    parser.push(std::span(stream).subspan(c.offset, c.bytes));
     while (auto f = parser.next()) {
-      if (auto s = handle(*f); !s) return fail(s.error());
+      if (auto s = handle(*f, c.t_arrival_ns); !s) return fail(s.error());
     }
   }
   const auto& st = parser.stats();
@@ -227,14 +250,14 @@ int decode_video(const std::string& path, const std::string& out_dir, bool as_js
 
 const CommandRegistrar kRegistrar{
     "70-ardrone", [](CLI::App& app, std::function<int()>* run) {
-      auto* ardrone = app.add_subcommand("ardrone", "AR.Drone 2.0 protocol tools");
-      ardrone->require_subcommand(1);
+      CLI::App* ardrone = group_command(app, "ardrone", "AR.Drone 2.0 protocol tools");
 
       auto* nav = ardrone->add_subcommand("decode-navdata",
                                           "Decode a raw navdata packet or a navdata recording");
       auto nav_file = std::make_shared<std::string>();
       auto nav_json = std::make_shared<bool>(false);
-      nav->add_option("file", *nav_file, "one raw UDP payload, or an ALNAVREC recording")
+      nav->add_option("file", *nav_file,
+                      "one raw UDP payload, an ALNAVREC file, or a recording folder")
           ->required();
       nav->add_flag("--json", *nav_json, "one JSON object per packet");
       nav->callback([run, nav_file, nav_json] {
@@ -246,7 +269,9 @@ const CommandRegistrar kRegistrar{
       auto vid_file = std::make_shared<std::string>();
       auto vid_out = std::make_shared<std::string>();
       auto vid_json = std::make_shared<bool>(false);
-      vid->add_option("file", *vid_file, "the bytes received on TCP 5555")->required();
+      vid->add_option("file", *vid_file,
+                      "the bytes received on TCP 5555, or a recording folder (arrival times)")
+          ->required();
       vid->add_option("--out", *vid_out, "folder for one PNG per decoded picture")->required();
       vid->add_flag("--json", *vid_json, "one JSON object per PaVE frame");
       vid->callback([run, vid_file, vid_out, vid_json] {
