@@ -14,7 +14,7 @@ namespace {
 struct EvalLandArgs {
   int runs = 100;
   std::uint64_t seed = 1;
-  std::string envelope = "paper", scene = "room";
+  std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   int threads = 2;
   bool json = false, ground = false, verbose = false;
 };
@@ -23,7 +23,7 @@ int run_eval_land(const EvalLandArgs& a) {
   auto env = parse_envelope(a.envelope);
   if (!env) return fail("--envelope: " + env.error());
   if (a.runs < 1) return fail("--runs must be at least 1");
-  auto world = load_sim_world(a.scene, true);
+  auto world = load_sim_world(a.scene.empty() ? default_scene(*env) : a.scene, true);
   if (!world) return fail(world.error());
   const SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
   EvalLandParams p;
@@ -93,8 +93,8 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
   auto* cmd = eval->add_subcommand("land", "Monte Carlo landings in the simulator: success rate, landing error");
   cmd->add_option("--runs", a->runs, "number of flights")->capture_default_str();
   cmd->add_option("--seed", a->seed, "seed of the first flight (flight i uses seed + i)")->capture_default_str();
-  cmd->add_option("--envelope", a->envelope, "paper or wide")->capture_default_str();
-  cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name")->capture_default_str();
+  cmd->add_option("--envelope", a->envelope, "paper, wide (0.8-3 m) or far (3-5 m, in the hall scene)")->capture_default_str();
+  cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str();
   cmd->add_flag("--ground", a->ground, "start on the ground and take off (slower)");
   cmd->add_flag("--json", a->json, "print the figures as one JSON object");

@@ -22,7 +22,7 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LandArgs {
-  std::string drone = "sim", scene = "room", start, report = "alight-report", envelope;
+  std::string drone = "sim", scene, start, report = "alight-report", envelope;
   std::uint64_t seed = 1;
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
   bool search = false, json = false, no_report = false, quiet = false;
@@ -103,16 +103,18 @@ int run_land(const LandArgs& a) {
     if (a.drone.rfind("ardrone://", 0) == 0) return run_land_ardrone({a.drone, a.json, a.quiet});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
   }
-  auto world = load_sim_world(a.scene, true);
+  std::optional<Envelope> envelope;
+  if (!a.envelope.empty()) {
+    auto env = parse_envelope(a.envelope);
+    if (!env) return fail("--envelope: " + env.error());
+    envelope = *env;
+  }
+  auto world = load_sim_world(!a.scene.empty() ? a.scene : envelope ? default_scene(*envelope) : "room", true);
   if (!world) return fail(world.error());
   const std::string& scene_path = world->scene_path;
   const auto& shared_scene = world->scene;
   SimLandingConfig cfg = paper_setup(shared_scene, world->front, world->bottom, a.seed);
-  if (!a.envelope.empty()) {  // reproduce one flight of `alight eval land`
-    auto env = parse_envelope(a.envelope);
-    if (!env) return fail("--envelope: " + env.error());
-    cfg = eval_run_config(cfg, *env, a.seed, false, nullptr);
-  }
+  if (envelope) cfg = eval_run_config(cfg, *envelope, a.seed, false, nullptr);  // one flight of `alight eval land`
   if (!a.start.empty()) {
     auto v = parse_numbers(a.start, 3, "--start", "X,Y (m, world) and YAW (deg) of the drone");
     if (!v) return fail(v.error());
@@ -202,12 +204,12 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   auto a = std::make_shared<LandArgs>();
   auto* cmd = app.add_subcommand("land", "Fly a whole approach and landing (built-in simulator by default)");
   cmd->add_option("--drone", a->drone, "sim, or ardrone://ADDRESS for a real AR.Drone 2.0")->capture_default_str();
-  cmd->add_option("--scene", a->scene, "scene YAML, or a shipped scene name (room, cluttered)")->capture_default_str();
+  cmd->add_option("--scene", a->scene, "scene YAML, or a shipped scene name (room, cluttered, hall; default room, hall for --envelope far)");
   cmd->add_option("--seed", a->seed, "simulation seed")->capture_default_str();
   cmd->add_option("--start", a->start, "X,Y,YAW: start position (m, world) and heading (deg); default 1.2 m behind the pad");
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");
   cmd->add_option("--envelope", a->envelope,
-                  "paper or wide: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
+                  "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
   cmd->add_flag("--search", a->search, "turn in place when the pad is not in view at the start");
   cmd->add_flag("--json", a->json, "print the result as one JSON object");
   cmd->add_option("--report", a->report, "report folder (trajectory plot, key frames, flight log)")->capture_default_str();

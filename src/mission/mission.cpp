@@ -35,6 +35,9 @@ std::string MissionParams::validate() const {
   if (confirm_sightings < 1) return "confirm_sightings must be at least 1";
   if (!(center_tolerance_m > 0 && land_tolerance_m > 0)) return "tolerances must be positive";
   if (!(recover_altitude_m >= approach_altitude_m)) return "recover altitude must not be below the approach altitude";
+  if (!(scan_forward_m >= 0 && scan_forward_m <= 5.0)) return "scan_forward_m must be in [0, 5] m";
+  if (scan_forward_m > 0 && !(scan_forward_step_m >= 0.1)) return "scan_forward_step_m must be at least 0.1 m";
+  if (!(scan_forward_altitude_m > 0.2 && scan_forward_altitude_m < 3.0)) return "scan_forward_altitude_m must be in (0.2, 3) m";
   return control.validate();
 }
 
@@ -70,6 +73,13 @@ Setpoint Mission::over_pad(const EkfEstimate& e, double z) const {
   sp.p_world_m.head<2>() = e.pad_world_m.head<2>() - rotate(sp.yaw_rad, {bottom_x, 0.0});
   sp.p_world_m.z() = z;
   return sp;
+}
+
+void Mission::start_scan() {
+  scan_stage_ = 0;
+  scan_origin_ = setpoint_.p_world_m;
+  scan_yaw_ = setpoint_.yaw_rad;
+  scan_started_ = true;
 }
 
 double Mission::bottom_camera_error(const EkfEstimate& e) const {
@@ -158,10 +168,8 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
         go(MissionState::kConfirmFront, t, "pad seen by the forward camera");
       } else if (in_state_s(t) > params_.settle_time_s + 1.0 &&
                  std::abs(e.p_world_m.z() - params_.settle_altitude_m) < 0.08) {
-        scan_stage_ = 0;
-        scan_origin_ = setpoint_.p_world_m;
-        scan_yaw_ = setpoint_.yaw_rad;
-        go(MissionState::kScan, t, "pad not in view: scanning (altitude, left and right, a step back)");
+        start_scan();
+        go(MissionState::kScan, t, "pad not in view: scanning (altitude, left and right, a step back, then forward)");
       }
       break;
     }
@@ -173,11 +181,17 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
         double z, yaw_deg, back_m;
       };
       const double lo = params_.scan_min_altitude_m, hi = params_.scan_max_altitude_m;
-      const ScanPose pattern[] = {{lo, 0, 0},   {lo, 35, 0},  {lo, -35, 0}, {lo, 0, 0},  {hi, 0, 0},
-                                  {hi, 35, 0},  {hi, -35, 0}, {hi, 0, 0},   {0.6, 0, 0.4}, {lo, 0, 0.4},
-                                  {hi, 0, 0.4}};
-      constexpr int kStages = sizeof(pattern) / sizeof(pattern[0]);
-      if (front_sightings > 0) {
+      std::vector<ScanPose> pattern = {{lo, 0, 0},   {lo, 35, 0},  {lo, -35, 0}, {lo, 0, 0},  {hi, 0, 0},
+                                       {hi, 35, 0},  {hi, -35, 0}, {hi, 0, 0},   {0.6, 0, 0.4}, {lo, 0, 0.4},
+                                       {hi, 0, 0.4}};
+      // The pad may be ahead but too far to see: creep forward, sweeping the altitude at each step.
+      const double fz = params_.scan_forward_altitude_m;
+      for (double f = params_.scan_forward_step_m; f <= params_.scan_forward_m + 1e-9; f += params_.scan_forward_step_m) {
+        pattern.push_back({fz, 0, -f});
+        pattern.push_back({std::max(lo, fz - 0.5), 0, -f});
+      }
+      const int kStages = static_cast<int>(pattern.size());
+      if (front_sightings > 0 && !scan_ignore_sightings_) {
         setpoint_.p_world_m = e.p_world_m;  // stay where the pad is in view
         setpoint_.yaw_rad = e.attitude_rad.yaw;
         confirm_points_.clear();
@@ -189,8 +203,8 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
           setpoint_.p_world_m.z() = params_.settle_altitude_m;
           go(MissionState::kSearch, t, "pad not found by the scan: searching (turning in place)");
         } else {
-          abort(t, fmt::format("pad not in view of the forward camera (scanned {:.1f}-{:.1f} m, +-35 deg; try --search)",
-                               lo, hi));
+          abort(t, fmt::format("pad not in view of the forward camera (scanned {:.1f}-{:.1f} m, +-35 deg, up to {:.1f} m "
+                               "ahead; try --search)", lo, hi, params_.scan_forward_m));
         }
         break;
       }
@@ -211,7 +225,10 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
                            (xy - back).norm() < 1e-6 && std::abs(e.p_world_m.z() - target.z) < 0.06 &&
                            std::abs(wrap_angle(e.attitude_rad.yaw - target_yaw)) < deg2rad(4.0) &&
                            (e.p_world_m.head<2>() - back).norm() < 0.1;
-      if (reached) ++scan_stage_;
+      if (reached) {
+        ++scan_stage_;
+        scan_ignore_sightings_ = false;
+      }
       break;
     }
     case MissionState::kSearch: {
@@ -238,11 +255,14 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       if (static_cast<int>(confirm_points_.size()) >= params_.confirm_sightings) {
         // The largest group of sightings that agree: within confirm_spread of one of them
         // (robust to an occasional wrong pose among them).
+        const auto spread_limit = [&](const Eigen::Vector3d& c) {
+          return std::max(params_.confirm_spread_m, params_.confirm_spread_rel * (c - e.p_world_m).norm());
+        };
         std::vector<Eigen::Vector3d> best;
         for (const auto& c : confirm_points_) {
           std::vector<Eigen::Vector3d> group;
           for (const auto& p : confirm_points_)
-            if ((p - c).norm() <= params_.confirm_spread_m) group.push_back(p);
+            if ((p - c).norm() <= spread_limit(c)) group.push_back(p);
           if (group.size() > best.size()) best = group;
         }
         Eigen::Vector3d mean = Eigen::Vector3d::Zero();
@@ -262,7 +282,15 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
         }
       }
       if (state_ == MissionState::kConfirmFront && in_state_s(t) > params_.confirm_timeout_s) {
-        if (params_.search) go(MissionState::kSearch, t, "sightings not consistent: searching again");
+        if (confirm_retries_ < params_.confirm_retries) {
+          // Too few or scattered sightings (a far, tiny pad): scan on from the next stage, which
+          // brings the drone closer.
+          ++confirm_retries_;
+          if (!scan_started_) start_scan();
+          scan_ignore_sightings_ = true;
+          go(MissionState::kScan, t, fmt::format("{} sightings, not consistent: scanning on (retry {} of {})",
+                                                 confirm_points_.size(), confirm_retries_, params_.confirm_retries));
+        } else if (params_.search) go(MissionState::kSearch, t, "sightings not consistent: searching again");
         else abort(t, "the forward sightings of the pad were not consistent");
       }
       break;

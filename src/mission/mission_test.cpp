@@ -77,7 +77,9 @@ TEST(Mission, ConfirmsThePadAfterConsistentSightingsAndTurnsToIt) {
 }
 
 TEST(Mission, InconsistentSightingsAbortWithoutSearch) {
-  Harness h;
+  MissionParams p;
+  p.confirm_retries = 0;
+  Harness h(p);
   h.step();
   h.pad_ahead();
   h.in.sightings.push_back(h.front_sighting());
@@ -92,14 +94,34 @@ TEST(Mission, InconsistentSightingsAbortWithoutSearch) {
   EXPECT_TRUE(h.step().land);
 }
 
+TEST(Mission, InconsistentSightingsScanOnCloserBeforeGivingUp) {
+  Harness h;
+  h.follow_altitude = true;
+  h.step();
+  h.pad_ahead();
+  int retries = 0;
+  for (int i = 0; i < 20000 && !h.mission.aborted(); ++i) {
+    if (h.mission.state() == MissionState::kConfirmFront || i % 20 == 0)
+      h.in.sightings.push_back(h.front_sighting({(i % 2) ? 0.4 : -0.4, 0.36, 1.0}));
+    const MissionState before = h.mission.state();
+    h.step();
+    if (before == MissionState::kConfirmFront && h.mission.state() == MissionState::kScan) ++retries;
+  }
+  EXPECT_EQ(retries, MissionParams{}.confirm_retries);
+  EXPECT_TRUE(h.mission.aborted());
+  EXPECT_NE(h.mission.abort_reason().find("not consistent"), std::string::npos);
+}
+
 TEST(Mission, ScansTheAltitudeThenAbortsWithoutSearch) {
   Harness h;
   h.follow_altitude = true;
   h.step();
   double z_min = 10, z_max = 0;
-  double yaw_min = 0, yaw_max = 0;
-  for (int i = 0; i < 3000 && !h.mission.aborted(); ++i) {
+  double yaw_min = 0, yaw_max = 0, x_min = 0, x_max = 0;
+  for (int i = 0; i < 8000 && !h.mission.aborted(); ++i) {
     h.step();
+    x_min = std::min(x_min, h.mission.setpoint().p_world_m.x());
+    x_max = std::max(x_max, h.mission.setpoint().p_world_m.x());
     z_min = std::min(z_min, h.mission.setpoint().p_world_m.z());
     z_max = std::max(z_max, h.mission.setpoint().p_world_m.z());
     yaw_min = std::min(yaw_min, h.mission.setpoint().yaw_rad);
@@ -110,6 +132,9 @@ TEST(Mission, ScansTheAltitudeThenAbortsWithoutSearch) {
   EXPECT_TRUE(h.mission.aborted());
   EXPECT_NEAR(z_min, 0.3, 1e-9);
   EXPECT_NEAR(z_max, 1.4, 1e-9);
+  // A step back (the pad may be below the view), then forward along the heading in steps.
+  EXPECT_NEAR(x_min, -0.4, 1e-9);
+  EXPECT_NEAR(x_max, MissionParams{}.scan_forward_m, 1e-6);
   EXPECT_NE(h.mission.abort_reason().find("--search"), std::string::npos);
 }
 

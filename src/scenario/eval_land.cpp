@@ -14,10 +14,20 @@ namespace alight {
 Result<Envelope> parse_envelope(const std::string& s) {
   if (s == "paper") return Envelope::kPaper;
   if (s == "wide") return Envelope::kWide;
-  return make_error(fmt::format("unknown envelope '{}' (expected paper or wide)", s));
+  if (s == "far") return Envelope::kFar;
+  return make_error(fmt::format("unknown envelope '{}' (expected paper, wide or far)", s));
 }
 
-const char* to_string(Envelope e) { return e == Envelope::kPaper ? "paper" : "wide"; }
+const char* to_string(Envelope e) {
+  switch (e) {
+    case Envelope::kPaper: return "paper";
+    case Envelope::kWide: return "wide";
+    case Envelope::kFar: return "far";
+  }
+  return "?";
+}
+
+const char* default_scene(Envelope e) { return e == Envelope::kFar ? "hall" : "room"; }
 
 SimLandingConfig eval_run_config(const SimLandingConfig& base, Envelope envelope, std::uint64_t seed,
                                  bool start_on_ground, EvalRun* d) {
@@ -31,9 +41,14 @@ SimLandingConfig eval_run_config(const SimLandingConfig& base, Envelope envelope
     bearing_deg = uni(-5.0, 5.0);
     altitude = uni(0.45, 0.55);
     approach_dir = uni(-kPi, kPi);
-  } else {
+  } else if (envelope == Envelope::kWide) {
     distance = uni(0.8, 3.0);
     bearing_deg = uni(-25.0, 25.0);
+    altitude = uni(0.4, 1.2);
+    approach_dir = uni(-kPi, kPi);
+  } else {
+    distance = uni(3.0, 5.0);
+    bearing_deg = uni(-15.0, 15.0);
     altitude = uni(0.4, 1.2);
     approach_dir = uni(-kPi, kPi);
   }
@@ -130,7 +145,7 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     sum.landing_error_std_m = errors.size() > 1 ? std::sqrt(v / static_cast<double>(errors.size() - 1)) : 0.0;
     std::vector<double> sorted = errors;
     std::sort(sorted.begin(), sorted.end());
-    sum.landing_error_p95_m = sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * sorted.size())) - 1)];
+    sum.landing_error_p95_m = sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(sorted.size()))) - 1)];
     sum.landing_error_max_m = sorted.back();
     sum.time_to_land_mean_s = time_sum / static_cast<double>(errors.size());
   }

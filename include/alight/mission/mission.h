@@ -84,13 +84,20 @@ struct MissionParams {
   double settle_altitude_m = 0.5;     ///< the paper hovered at ~0.5 m to see the pad ahead
   double approach_altitude_m = 1.0;   ///< climb to 1 m on the way (paper 4.3)
   int confirm_sightings = 5;          ///< consistent forward detections before trusting the pad
-  double confirm_spread_m = 0.15;     ///< max spread of their world positions
+  double confirm_spread_m = 0.15;     ///< max spread of their world positions ...
+  double confirm_spread_rel = 0.04;   ///< ... or this fraction of the distance, if larger (far pads)
+  int confirm_retries = 4;            ///< inconsistent sightings: scan on (closer) this many times
   double confirm_timeout_s = 6.0;
   /// The forward camera's vertical view is narrow: when the pad is not in view after settling,
   /// sweep the altitude down to scan_min and up to scan_max, looking for it.
   double scan_min_altitude_m = 0.3;
   double scan_max_altitude_m = 1.4;
   double scan_speed_mps = 0.15;
+  /// ... and when it is still not seen, creep forward along the initial heading in steps up to
+  /// this far (the user points the drone at the pad; from 3-5 m it is too small to see), m.
+  double scan_forward_m = 2.4;
+  double scan_forward_step_m = 0.8;
+  double scan_forward_altitude_m = 1.3;  ///< high enough to look down on the pad from afar
   bool search = false;                ///< turn in place when the pad is not in view at the start
   double search_yaw_rate = 0.25;      ///< command while searching (fraction of max yaw rate)
   double search_timeout_s = 30.0;
@@ -153,6 +160,8 @@ class Mission {
   /// Horizontal distance from the bottom camera to the pad centre (estimate), m.
   double bottom_camera_error(const EkfEstimate& e) const;
   DroneCommand fly(const MissionInputs& in, double dt_s);
+  /// Starts the scan pattern from the current set-point.
+  void start_scan();
 
   MissionParams params_;
   PositionController pid_;
@@ -175,7 +184,10 @@ class Mission {
   bool reset_smoothing_ = true;
   int scan_stage_ = 0;               ///< kScan: index into the scan pattern
   Eigen::Vector3d scan_origin_ = Eigen::Vector3d::Zero();
-  double scan_yaw_ = 0.0;      ///< restart the low-pass filters (on entering a state)
+  double scan_yaw_ = 0.0;
+  bool scan_started_ = false;        ///< the scan pattern's origin is set
+  int confirm_retries_ = 0;          ///< failed confirmations that went back to scanning
+  bool scan_ignore_sightings_ = false;  ///< after a failed confirmation: move on to the next stage first
 };
 
 }  // namespace alight

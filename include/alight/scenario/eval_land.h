@@ -14,7 +14,11 @@ namespace alight {
 enum class Envelope {
   kPaper,  ///< the paper's set-up: ~1.2 m behind the pad, ~0.5 m altitude, facing it
   kWide,   ///< 0.8-3 m away, bearing up to 25 deg off the nose, altitude 0.4-1.2 m
+  kFar,    ///< 3-5 m away, bearing up to 15 deg off the nose, altitude 0.4-1.2 m (needs a large
+           ///< room: the shipped scene `hall`); the pad is too small to see from the start
 };
+/// The shipped scene an envelope is flown in by default (room, or hall for kFar).
+const char* default_scene(Envelope e);
 Result<Envelope> parse_envelope(const std::string& s);
 const char* to_string(Envelope e);
 
