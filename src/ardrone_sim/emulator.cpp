@@ -252,9 +252,13 @@ void ArdroneEmulator::handle_at(const AtCommand& c) {
     handle_config(cfg->key, cfg->value);
   } else if (c.name == "CTRL") {
     if (c.int_arg(0) == kCtrlAckControlMode) ack_ = false;
+  } else if (c.name == "COMWDG") {
+    com_watchdog_latched_ = false;
+    std::lock_guard lock(mutex_);
+    ++stats_.comwdg;
   }
   preceding_ids_.reset();
-  // COMWDG, FTRIM: accepted; the simulator's watchdog follows the PCMDs.
+  // FTRIM: accepted; the simulator's own watchdog follows the PCMDs.
 }
 
 void ArdroneEmulator::handle_config(const std::string& key, const std::string& value) {
@@ -292,7 +296,11 @@ void ArdroneEmulator::emit_navdata(const NavdataMessage& m) {
   }
   NavdataPacket p =
       navdata_packet_from_message(m, ++navdata_sequence_, ctrl_state_from(m.flight_state));
-  p.state = m.state_flags | (ack_ ? state_bits::kCommandAck : 0u) |
+  // The com-watchdog bit stays set until AT*COMWDG arrives, as on the real drone.
+  if (m.state_flags & state_bits::kComWatchdog) com_watchdog_latched_ = true;
+  p.state = (m.state_flags & ~state_bits::kComWatchdog) |
+            (com_watchdog_latched_ ? state_bits::kComWatchdog : 0u) |
+            (ack_ ? state_bits::kCommandAck : 0u) |
             (bootstrap ? state_bits::kNavdataBootstrap : 0u) |
             (demo ? state_bits::kNavdataDemo : 0u);
   if (bootstrap) {

@@ -266,6 +266,48 @@ TEST(ArdroneEmulator, MulticonfigSessionAndARecordingThatReplaysLikeTheLiveLink)
   std::filesystem::remove_all(dir);
 }
 
+// A raw client: navdata without any AT command raises the com-watchdog bit (30); PCMDs alone
+// do not clear it (it is latched, as on the real drone), AT*COMWDG does.
+TEST(ArdroneEmulator, TheComWatchdogBitStaysUpUntilComwdg) {
+  auto emu = start_emulator();
+  ASSERT_TRUE(emu) << "no free port base";
+  auto nav = net::Socket::udp_bind({});
+  auto at = net::Socket::udp_bind({});
+  ASSERT_TRUE(nav.ok() && at.ok());
+  const net::Endpoint nav_to{0x7F000001u, static_cast<std::uint16_t>(emu->port_base() + 4)};
+  const net::Endpoint at_to{0x7F000001u, static_cast<std::uint16_t>(emu->port_base() + 6)};
+  const std::vector<std::uint8_t> hello = {1, 0, 0, 0};
+  ASSERT_TRUE(nav->send_to(hello, nav_to));
+  AtEncoder enc;
+  std::vector<std::uint8_t> buf;
+  // The state bit 30 of the next navdata packets, while `send` runs every 20 ms.
+  auto watch = [&](double seconds, const std::function<void()>& send) {
+    std::vector<bool> bits;
+    const auto end = Clock::now() + std::chrono::milliseconds(static_cast<int>(seconds * 1000));
+    while (Clock::now() < end) {
+      if (send) send();
+      if (nav->recv_from(buf, 20)) {
+        auto p = parse_navdata(buf);
+        if (p) bits.push_back((p->state & state_bits::kComWatchdog) != 0);
+      }
+    }
+    return bits;
+  };
+  auto silent = watch(0.6, nullptr);
+  ASSERT_FALSE(silent.empty());
+  EXPECT_TRUE(silent.back()) << "no command for 0.6 s: bit 30 expected";
+  auto pcmd_only = watch(0.5, [&] { at->send_to(enc.pcmd(DroneCommand::hover_in_place()), at_to); });
+  ASSERT_FALSE(pcmd_only.empty());
+  EXPECT_TRUE(pcmd_only.back()) << "PCMDs alone cleared the latched bit";
+  auto with_comwdg = watch(0.5, [&] {
+    at->send_to(pack_at_datagrams({enc.comwdg(), enc.pcmd(DroneCommand::hover_in_place())}).front(),
+                at_to);
+  });
+  ASSERT_FALSE(with_comwdg.empty());
+  EXPECT_FALSE(with_comwdg.back());
+  EXPECT_GE(emu->stats().comwdg, 1u);
+}
+
 TEST(ArdroneEmulator, MulticonfigIgnoresConfigsWithoutTheSessionIds) {
   auto emu = start_emulator();
   ASSERT_TRUE(emu) << "no free port base";

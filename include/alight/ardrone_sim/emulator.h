@@ -7,8 +7,9 @@
 //   above the last one are dropped as the drone does (1 restarts the count). REF take-off
 //   (rising edge of bit 9, when landed), land (bit 9 clear while airborne), emergency (rising
 //   edge of bit 8); PCMD / PCMD_MAG; CONFIG (sets the command-ack state bit 6 until AT*CTRL=5),
-//   including video:video_channel (0 front, 1 bottom) and general:navdata_demo; COMWDG, FTRIM
-//   accepted. Multiconfig as the SDK describes it: CONFIG custom:session_id (then profile_id,
+//   including video:video_channel (0 front, 1 bottom) and general:navdata_demo; COMWDG clears
+//   the com-watchdog state bit (30), which otherwise stays set once the simulator raised it
+//   (250 ms without a command); FTRIM accepted. Multiconfig as the SDK describes it: CONFIG custom:session_id (then profile_id,
 //   application_id), preceded by CONFIG_IDS naming the new ids, selects a session; once one is
 //   selected, a CONFIG is applied (and acknowledged) only when the CONFIG_IDS just before it
 //   names the current ids, else ignored (counted in configs_ignored).
@@ -17,7 +18,8 @@
 //   with the state only, 15 Hz); demo mode (TRUE): demo option at 15 Hz, state bit 10; full mode
 //   (FALSE): every simulated sample (200 Hz) with the demo, time and phys measures options. Every
 //   packet ends with the checksum option. State bits from the simulator (flying 0, low battery
-//   15, com watchdog 30 after 250 ms without a command, emergency 31) plus ack, demo, bootstrap.
+//   15, com watchdog 30 after 250 ms without a command, latched, emergency 31) plus ack, demo,
+//   bootstrap.
 // - TCP base+5 (5555): one client at a time gets the active camera as H.264 (libx264 baseline,
 //   an IDR on connect and on every camera switch) in 64-byte PaVE frames; the PaVE timestamp is
 //   the capture time on the drone clock (ms), the same clock as the navdata time option.
@@ -61,6 +63,7 @@ struct EmulatorStats {
   std::uint64_t configs = 0;
   std::uint64_t configs_ignored = 0;  ///< multiconfig: no or wrong CONFIG_IDS before them
   std::string session_id;             ///< the selected multiconfig session (empty: none)
+  std::uint64_t comwdg = 0;           ///< AT*COMWDG received
   std::uint64_t frames_sent = 0, frames_skipped = 0;  ///< skipped: the encoder fell behind
   std::uint64_t video_clients = 0;
   double sim_time_s = 0.0;
@@ -131,6 +134,7 @@ class ArdroneEmulator {
   std::optional<std::uint32_t> last_at_sequence_;
   bool ref_takeoff_ = false, ref_emergency_ = false, land_sent_ = false;
   bool ack_ = false;
+  bool com_watchdog_latched_ = false;  // state bit 30: set by the simulator, cleared by COMWDG
   ConfigIdsCommand active_ids_;                   // multiconfig: session empty = not in use
   std::optional<ConfigIdsCommand> preceding_ids_;  // the CONFIG_IDS just before the next CONFIG
   TimeNs last_slow_navdata_ns_ = -kNsPerSecond;
