@@ -254,7 +254,16 @@ int run_record(const RecordArgs& a) {
   double recorded_s = 0.0;
   {
     auto connected = ArdroneDrone::connect(dp);
-    if (!connected) return fail(connected.error());
+    if (!connected) {
+      // Nothing worth keeping: remove the empty stream files (and the folder, if now empty).
+      (*recorder)->close();
+      std::error_code ec;
+      for (const char* f : {recording_files::kNavdata, recording_files::kVideo,
+                            recording_files::kVideoChunks, recording_files::kAtCommands})
+        fs::remove(fs::path(a.out) / f, ec);
+      if (fs::is_empty(a.out, ec)) fs::remove(a.out, ec);
+      return fail(connected.error());
+    }
     ArdroneDrone& drone = **connected;
     SigintScope sigint;
     const bool tty = ::isatty(STDERR_FILENO);

@@ -1,5 +1,5 @@
 // Chessboard calibration on views rendered through a known camera with known distortion: every
-// output pixel (3x3 sub-samples) is traced back through the plumb_bob model onto the board
+// output pixel (2x2 sub-samples) is traced back through the plumb_bob model onto the board
 // plane, so the images carry exactly the truth's distortion. The recovered intrinsics must match
 // the truth; too few and too alike views must warn.
 #include "alight/camera/calibration.h"
@@ -50,7 +50,7 @@ BoardPose pose(double u, double v, double d_m, double ax_deg, double ay_deg, dou
 
 // Undistorted normalised coordinates of every sub-sample of every pixel (shared by all views).
 struct RayTable {
-  static constexpr int kSub = 3;
+  static constexpr int kSub = 2;
   std::vector<Eigen::Vector2d> xn;
   explicit RayTable(const CameraInfo& cam) {
     xn.reserve(static_cast<std::size_t>(cam.width * cam.height * kSub * kSub));
