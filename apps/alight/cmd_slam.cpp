@@ -1,0 +1,222 @@
+// `alight slam`: the monocular SLAM on a recording's forward-camera frames and navdata, with the
+// trajectory error against the recording's ground truth (no alignment but the known start).
+#include <fmt/format.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgcodecs.hpp>
+
+#include "alight/camera/mount.h"
+#include "alight/sim/recording.h"
+#include "alight/slam/navdata_odometry.h"
+#include "alight/slam/slam.h"
+#include "cli_util.h"
+#include "command.h"
+
+namespace alight::cli {
+namespace {
+
+struct SlamArgs {
+  std::string recording, calib, trajectory;
+  bool json = false, quiet = false, synchronous = false, debug = false;
+};
+
+/// Truth body position at t (linear interpolation; held at the ends).
+Eigen::Vector3d truth_position(const std::vector<TruthSample>& truth, TimeNs t) {
+  auto it = std::lower_bound(truth.begin(), truth.end(), t, [](const TruthSample& s, TimeNs x) { return s.t_ns < x; });
+  if (it == truth.begin()) return it->state.p_world_m;
+  if (it == truth.end()) return truth.back().state.p_world_m;
+  const auto& a = *(it - 1);
+  const auto& b = *it;
+  const double f = static_cast<double>(t - a.t_ns) / static_cast<double>(std::max<TimeNs>(1, b.t_ns - a.t_ns));
+  return a.state.p_world_m + f * (b.state.p_world_m - a.state.p_world_m);
+}
+
+/// True forward-camera centre at t (world), from the truth pose nearest in time.
+Eigen::Vector3d truth_camera_centre(const std::vector<TruthSample>& truth, TimeNs t, const CameraMount& mount) {
+  auto it = std::lower_bound(truth.begin(), truth.end(), t, [](const TruthSample& s, TimeNs x) { return s.t_ns < x; });
+  if (it == truth.end()) --it;
+  const Eigen::Matrix3d R_world_body = rotation_from_rpy(it->state.attitude_rad);
+  return truth_position(truth, t) + R_world_body * mount.T_body_cam.translation();
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+int run_slam(const SlamArgs& a) {
+  auto rec = load_recording(a.recording);
+  if (!rec) return fail(rec.error());
+  std::vector<RecordedFrame> frames;
+  for (const auto& f : rec->frames)
+    if (f.camera == CameraId::kFront) frames.push_back(f);
+  if (frames.empty()) return fail(fmt::format("{}: no forward-camera frames", a.recording));
+  std::stable_sort(frames.begin(), frames.end(),
+                   [](const RecordedFrame& x, const RecordedFrame& y) { return x.t_arrival_ns < y.t_arrival_ns; });
+  auto cam = load_camera_info(a.calib.empty() ? default_calibration_path(CameraId::kFront) : a.calib);
+  if (!cam) return fail(cam.error());
+  slam::SlamParams params;
+  params.synchronous_mapping = a.synchronous;
+  params.debug_log = a.debug;
+  const CameraMount mount = ardrone_mount(CameraId::kFront);
+  slam::MonocularSlam slam(*cam, mount, params);
+  // The prior: navdata dead reckoning in odom, anchored at the known start (the origin).
+  slam::NavdataOdometry prior;
+  std::vector<NavdataMessage> navdata = rec->navdata;
+  std::stable_sort(navdata.begin(), navdata.end(),
+                   [](const NavdataMessage& x, const NavdataMessage& y) { return x.t_arrival_ns < y.t_arrival_ns; });
+
+  // World <- odom from the truth at the start: odom's origin is the start position on the floor
+  // plane (z is the height above the floor), its yaw 0 the start heading.
+  const bool have_truth = !rec->truth.empty();
+  Eigen::Isometry3d T_world_odom = Eigen::Isometry3d::Identity();
+  if (have_truth) {
+    const auto& s0 = rec->truth.front().state;
+    T_world_odom.linear() = Eigen::AngleAxisd(s0.attitude_rad.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    T_world_odom.translation() = Eigen::Vector3d(s0.p_world_m.x(), s0.p_world_m.y(), 0.0);
+  }
+
+  std::ofstream traj;
+  if (!a.trajectory.empty()) {
+    traj.open(a.trajectory);
+    if (!traj) return fail(fmt::format("{}: cannot write the trajectory", a.trajectory));
+    traj << "# timestamp tx ty tz qx qy qz qw (s, m, world frame; alight slam " << a.recording << ")\n";
+  }
+  struct Row {
+    TimeNs t;
+    Eigen::Vector3d p_world_est, p_world_true, c_map, c_world_true;
+    double scale;
+  };
+  std::vector<Row> rows;
+  std::vector<double> tracking_ms;
+  std::size_t nav = 0;
+  const bool progress = !a.json && !a.quiet;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const RecordedFrame& rf = frames[i];
+    while (nav < navdata.size() && navdata[nav].t_arrival_ns <= rf.t_arrival_ns) {
+      slam.add_navdata(navdata[nav]);
+      prior.add(navdata[nav]);
+      ++nav;
+    }
+    VideoFrame f;
+    f.t_capture_ns = rf.t_capture_ns;
+    f.t_arrival_ns = rf.t_arrival_ns;
+    f.frame_number = rf.frame_number;
+    f.camera = rf.camera;
+    if (!std::filesystem::exists(rf.path)) return fail(fmt::format("{}: missing frame image", rf.path));
+    f.image = cv::imread(rf.path, cv::IMREAD_GRAYSCALE);
+    if (f.image.empty()) return fail(fmt::format("{}: not a readable image (corrupt PNG?)", rf.path));
+    if (f.image.cols != cam->width || f.image.rows != cam->height)
+      return fail(fmt::format("{}: {}x{} image, the calibration is {}x{}", rf.path, f.image.cols, f.image.rows,
+                              cam->width, cam->height));
+    std::optional<Eigen::Isometry3d> T_prior;
+    if (auto s = prior.at(rf.t_capture_ns)) T_prior = s->T_odom_body();
+    const slam::SlamOutput o = slam.track(f, T_prior);
+    const bool tracked = o.quality == slam::TrackingQuality::kGood || o.quality == slam::TrackingQuality::kWeak;
+    if (tracked) {
+      tracking_ms.push_back(o.tracking_ms);
+      const Eigen::Isometry3d T_world_body = T_world_odom * o.T_odom_body;
+      const Eigen::Vector3d p_true = have_truth ? truth_position(rec->truth, rf.t_capture_ns) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d c_true =
+          have_truth ? truth_camera_centre(rec->truth, rf.t_capture_ns, mount) : Eigen::Vector3d::Zero();
+      rows.push_back({rf.t_capture_ns, T_world_body.translation(), p_true, o.T_map_cam.translation(), c_true,
+                      o.scale_m_per_unit});
+      if (traj) {
+        const Eigen::Quaterniond q(T_world_body.linear());
+        const Eigen::Vector3d& t = T_world_body.translation();
+        traj << fmt::format("{:.6f} {:.5f} {:.5f} {:.5f} {:.6f} {:.6f} {:.6f} {:.6f}\n", ns_to_s(rf.t_capture_ns), t.x(),
+                            t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+      }
+    }
+    if (progress && (i + 1) % 100 == 0)
+      fmt::print(stderr, "[{:6.2f} s] frame {}/{}: {}, {} inliers, scale {:.3f} m/unit\n", ns_to_s(rf.t_capture_ns),
+                 i + 1, frames.size(), slam::to_string(o.quality), o.inliers, o.scale_m_per_unit);
+  }
+  const slam::SlamStats& st = slam.stats();
+
+  // Absolute trajectory error (no alignment but the known start) and the scale error after 3 s.
+  std::optional<double> ate, scale_error, scale_error_max, scale_error_final;
+  if (have_truth && !rows.empty()) {
+    double sq = 0;
+    for (const auto& r : rows) sq += (r.p_world_est - r.p_world_true).squaredNorm();
+    ate = std::sqrt(sq / static_cast<double>(rows.size()));
+    // True metres per map unit: the similarity (Umeyama) between the camera centres in the map
+    // and the true camera centres; the SLAM's own estimate is compared with its scale.
+    Eigen::Matrix3Xd src(3, static_cast<Eigen::Index>(rows.size())), dst(3, static_cast<Eigen::Index>(rows.size()));
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      src.col(static_cast<Eigen::Index>(k)) = rows[k].c_map;
+      dst.col(static_cast<Eigen::Index>(k)) = rows[k].c_world_true;
+    }
+    const Eigen::Matrix4d S = Eigen::umeyama(src, dst, true);
+    const double lambda_true = std::cbrt(S.topLeftCorner<3, 3>().determinant());
+    if (rows.size() >= 10 && lambda_true > 0) {
+      std::vector<double> e;
+      for (const auto& r : rows)
+        if (ns_to_s(r.t) >= 3.0) e.push_back(std::abs(r.scale / lambda_true - 1.0));
+      if (!e.empty()) {
+        double sum = 0;
+        for (double v : e) sum += v;
+        scale_error = sum / static_cast<double>(e.size());
+        scale_error_max = *std::max_element(e.begin(), e.end());
+        scale_error_final = e.back();
+      }
+    }
+  }
+  const double t_med = median(tracking_ms);
+  if (a.json) {
+    nlohmann::json j{{"frames", frames.size()},
+                     {"ate_rmse_m", ate ? nlohmann::json(round_to(*ate, 5)) : nlohmann::json(nullptr)},
+                     {"scale_error", scale_error ? nlohmann::json(round_to(*scale_error, 5)) : nlohmann::json(nullptr)},
+                     {"tracking_ms_median", round_to(t_med, 3)},
+                     {"lost_frames", st.lost_frames},
+                     {"tracked_frames", rows.size()},
+                     {"keyframes", st.keyframes_created},
+                     {"relocalisations", st.relocalisations},
+                     {"mapping_ms_mean", round_to(st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, 3)}};
+    fmt::print("{}\n", j.dump());
+    return 0;
+  }
+  fmt::print("alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} initialisations\n",
+             frames.size(), rows.size(), st.lost_frames, st.relocalisations, st.initialisations);
+  fmt::print("map: {} keyframes created ({} culled, {} left), {} points, {} bundle adjustments "
+             "(mean {:.1f} ms, max {:.1f} ms, tracker waited {:.1f} ms in all)\n",
+             st.keyframes_created, st.keyframes_culled, st.keyframes, st.map_points, st.ba_runs,
+             st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, st.mapping_ms_max, st.mapping_wait_ms_total);
+  fmt::print("tracking time per frame: median {:.2f} ms (target <= 10 ms)\n", t_med);
+  fmt::print("scale: {:.4f} m per map unit, {} pairs ({} rejected)\n",
+             rows.empty() ? 1.0 : rows.back().scale, st.scale_pairs, st.scale_pairs_rejected);
+  if (ate) {
+    fmt::print("absolute trajectory error (known start, no alignment): RMSE {:.1f} cm over {} frames, end {:.1f} cm\n",
+               100 * *ate, rows.size(), 100 * (rows.back().p_world_est - rows.back().p_world_true).norm());
+  } else {
+    fmt::print("no ground truth in the recording: no trajectory error\n");
+  }
+  if (scale_error)
+    fmt::print("scale error after 3 s: mean {:.2f} %, max {:.2f} %, final {:.2f} %\n", 100 * *scale_error,
+               100 * *scale_error_max, 100 * *scale_error_final);
+  if (!a.trajectory.empty()) fmt::print("trajectory (TUM format, world frame) in {}\n", a.trajectory);
+  return 0;
+}
+
+const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* run) {
+  auto a = std::make_shared<SlamArgs>();
+  auto* cmd = app.add_subcommand("slam", "Monocular SLAM on a recording's forward frames: trajectory and scale error");
+  cmd->add_option("--recording", a->recording, "folder written by `alight sim --record`")->required();
+  cmd->add_option("--calib", a->calib, "forward camera_info YAML (default: the shipped calibration)");
+  cmd->add_option("--trajectory", a->trajectory, "write the poses here (TUM: t tx ty tz qx qy qz qw, world frame)");
+  cmd->add_flag("--json", a->json,
+                "print {\"frames\", \"ate_rmse_m\", \"scale_error\", \"tracking_ms_median\", \"lost_frames\", ...}");
+  cmd->add_flag("--synchronous", a->synchronous, "run the mapping on the tracking thread (same results)");
+  cmd->add_flag("-q,--quiet", a->quiet, "no progress output");
+  cmd->add_flag("--debug", a->debug, "one line per frame and per bundle adjustment on stderr");
+  cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
+}};
+
+}  // namespace
+}  // namespace alight::cli

@@ -1,0 +1,80 @@
+#pragma once
+// The metric scale of a monocular map: the maximum-likelihood closed form of the paper's
+// navigation framework (tum_ardrone; shared/ardrone2.md) over pairs of visual displacements p
+// (map units, rotated into odom axes) and metric displacements m (metres, from navdata):
+//   sII = sP^2 sum|m|^2,  sPP = sI^2 sum|p|^2,  sPI = sI sP sum p.m,
+//   lambda = ((sII - sPP) + sign(sPI) sqrt((sII - sPP)^2 + 4 sPI^2)) / (2 sP^2 sum p.m)
+// with metric = lambda * visual (lambda in metres per map unit).
+//
+// Two additions:
+//  - per-axis weights: the vertical metric displacement comes from the sonar (cm-accurate), the
+//    horizontal one from integrated optical-flow velocities (per-run scale error of ~3 % and a
+//    bias), so the horizontal components enter every sum with weight `horizontal_weight`
+//    (equivalent to scaling those components of p and m by its square root). A pair whose window
+//    saw a sonar jump (a change of the ground below, e.g. the box under the pad) has its vertical
+//    component left out (weight 0).
+//  - outliers: pairs whose weighted residual |m - lambda p| is beyond `outlier_k` robust standard
+//    deviations (and beyond the metric noise floor) are rejected and lambda is re-estimated, a
+//    few rounds.
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "alight/core/time.h"
+
+namespace alight::slam {
+
+struct ScaleParams {
+  double sigma_visual = 0.01;     ///< sigma_P: noise of a visual displacement (map units ~ m)
+  double sigma_metric = 0.012;    ///< sigma_I: noise of a vertical metric displacement (two sonar readings), metres
+  double horizontal_weight = 0.1; ///< weight of the flow-based horizontal components (0..1)
+  double window_s = 0.5;          ///< a pair spans this much time
+  double min_metric_m = 0.03;     ///< pairs with less (weighted) motion carry no information
+  double outlier_k = 3.0;         ///< rejection threshold, robust standard deviations
+  double residual_floor_m = 0.02; ///< residuals below this are never outliers
+  int rounds = 5;                 ///< re-estimation rounds
+  int min_pairs = 3;              ///< fewer pairs: no estimate
+  int max_pairs = 600;            ///< oldest pairs are dropped beyond this
+  std::string validate() const;
+};
+
+/// One pair of displacements over the same time window.
+struct ScalePair {
+  TimeNs t0_ns = 0, t1_ns = 0;
+  Eigen::Vector3d visual = Eigen::Vector3d::Zero();  ///< map units, odom axes
+  Eigen::Vector3d metric = Eigen::Vector3d::Zero();  ///< metres, odom axes
+  bool vertical_valid = true;  ///< false if the sonar saw the ground change in the window
+};
+
+class ScaleEstimator {
+ public:
+  explicit ScaleEstimator(ScaleParams params = {});
+
+  /// Adds a pair and re-estimates. Returns false if the pair carries no information.
+  bool add(const ScalePair& pair);
+  void clear();
+
+  bool valid() const { return valid_; }
+  double scale() const { return scale_; }      ///< metres per map unit
+  double rel_std() const { return rel_std_; }  ///< relative standard deviation of scale()
+  int pairs() const { return static_cast<int>(pairs_.size()); }
+  int inliers() const { return inliers_; }
+  int rejected() const { return pairs() - inliers_; }
+  const ScaleParams& params() const { return params_; }
+
+  /// The closed form over weighted pairs (no outlier rejection); nullopt-like NaN if undefined.
+  static double closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
+                            const ScaleParams& params);
+
+ private:
+  void estimate();
+
+  ScaleParams params_;
+  std::vector<ScalePair> pairs_;
+  bool valid_ = false;
+  double scale_ = 1.0, rel_std_ = 1.0;
+  int inliers_ = 0;
+};
+
+}  // namespace alight::slam

@@ -1,0 +1,162 @@
+#pragma once
+// Monocular keyframe SLAM on the AR.Drone 2.0's forward camera, with the map's metric scale
+// estimated from navdata (the paper's section 4.3; PTAM-style as in tum_ardrone).
+//
+// Frames and units:
+//  - map: the SLAM's own frame, the camera frame (OpenCV: x right, y down, z forward) of the
+//    first keyframe, in map units (the scale is unknown to vision alone);
+//  - odom: the estimator's frame (estimation/ekf.h): z up, origin where the filter started,
+//    metres. map -> odom is a similarity: rotation and translation fixed at map initialisation
+//    from the prior of the first keyframe, scale (metres per map unit) estimated continuously by
+//    the maximum-likelihood closed form (scale_estimator.h);
+//  - body: FLU (core/rotation.h); the camera sits on it by the CameraMount.
+// Time: every t_*_ns is the ground station's clock, injected (core/time.h); the library reads
+// the wall clock only to measure its own processing time (statistics, never decisions).
+//
+// Per frame (track()): 1. KLT of the tracked features from the previous frame, 2. undistortion,
+// 3. pose by PnP RANSAC on the map points, 4. motion-only refinement (Gauss-Newton, Huber),
+// 5. quality from the inlier ratio (PTAM's 0.3 / 0.15 of expected), 6. keyframe decision,
+// 7. merge of a finished mapping job. Mapping (triangulation at keyframe insertion, local bundle
+// adjustment with Ceres and a robust loss, culling of points and redundant keyframes) runs on a
+// worker thread whose result is merged exactly `mapping_lag_frames` frames later (waiting if
+// needed), so a run is deterministic whatever the machine's load; with synchronous_mapping the
+// same job runs on the caller's thread and is merged at the same frame (identical results).
+//
+// Thread safety: one MonocularSlam is used from one thread (its worker is internal).
+
+#include <Eigen/Geometry>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "alight/camera/camera_model.h"
+#include "alight/camera/mount.h"
+#include "alight/core/time.h"
+#include "alight/drone/messages.h"
+#include "alight/slam/scale_estimator.h"
+
+namespace alight::slam {
+
+/// PTAM-style tracking quality.
+enum class TrackingQuality { kNotInitialized, kGood, kWeak, kLost };
+const char* to_string(TrackingQuality q);
+
+struct SlamParams {
+  // Features and KLT.
+  int max_features = 300;            ///< tracked features kept per frame
+  int fast_threshold = 15;           ///< FAST corner threshold, grey levels
+  int grid_cols = 8, grid_rows = 5;  ///< new features are spread over this grid
+  int min_feature_distance_px = 12;  ///< no new feature closer than this to a tracked one
+  int klt_window_px = 15;            ///< KLT window side, pixels
+  int klt_levels = 3;                ///< KLT pyramid levels above the base
+  double klt_max_error = 30.0;       ///< KLT per-feature error limit (mean abs grey difference)
+  int border_px = 8;                 ///< features closer to the image border are dropped
+
+  // Pose.
+  double ransac_threshold_px = 2.0;  ///< PnP RANSAC inlier threshold (undistorted pixels)
+  double huber_px = 1.5;             ///< motion-only refinement Huber threshold (pixels)
+  double inlier_threshold_px = 2.5;  ///< inlier after refinement (pixels)
+  int min_inliers = 20;              ///< fewer PnP inliers: the frame is lost
+  double good_ratio = 0.3;           ///< inliers / expected >= this: good (tum_ardrone)
+  double weak_ratio = 0.15;          ///< >= this: weak, else lost (tum_ardrone)
+  int lost_frames_to_relocalise = 1; ///< consecutive lost frames before relocalisation starts
+
+  // Initialisation (two views).
+  double init_min_baseline_m = 0.12;   ///< navdata motion between the two views, metres
+  double init_min_parallax_px = 12.0;  ///< median feature displacement between them, pixels
+  int init_min_points = 60;            ///< triangulated points needed
+  double init_max_wait_s = 2.5;        ///< a reference view older than this is replaced
+
+  // Keyframes (PTAM: at least 0.4 m or 0.5 s apart; tum_ardrone adds one when tracking thins).
+  double kf_min_interval_s = 0.5;        ///< a keyframe at most every this many seconds ...
+  double kf_min_distance_m = 0.4;        ///< ... or when the camera moved this far (metres)
+  double kf_min_parallax_rel = 0.04;     ///< and moved at least this fraction of the median depth
+  double kf_min_rotation_deg = 6.0;      ///< (or rotated this much)
+  double kf_tracked_ratio = 0.6;         ///< or map points tracked dropped below this of the last
+  double kf_min_interval_fast_s = 0.1;   ///< never two keyframes closer than this
+  double min_triangulation_deg = 1.0;    ///< parallax angle needed to create a map point
+
+  // Mapping.
+  int ba_window = 6;                  ///< local bundle adjustment over the last N keyframes
+  int ba_iterations = 8;              ///< Ceres iterations per local BA
+  double ba_huber_px = 1.5;           ///< robust loss scale (Huber), pixels
+  double cull_error_px = 4.0;         ///< observations worse than this after BA are removed
+  double kf_redundant_ratio = 0.9;    ///< keyframe culled if this share of its points ...
+  int kf_redundant_observers = 3;     ///< ... is seen by at least this many other keyframes
+  int max_keyframes = 60;             ///< oldest keyframes beyond this are dropped
+  int mapping_lag_frames = 3;         ///< a mapping job is merged this many frames later
+  bool synchronous_mapping = false;   ///< run mapping jobs on the caller's thread
+
+  // Relocalisation.
+  int reloc_orb_features = 600;       ///< ORB features detected in a lost frame
+  int reloc_min_inliers = 25;         ///< PnP inliers needed to accept a relocalisation
+  int reloc_max_keyframes = 4;        ///< keyframes tried per lost frame (best candidates)
+
+  // Metric scale.
+  ScaleParams scale;
+  double metric_rel_std = 0.05;       ///< `metric` once the scale's relative std is below this
+  double position_std_base_m = 0.01;  ///< position std of a good frame with ~100 inliers
+
+  bool debug_log = false;             ///< one line per frame and per mapping merge on stderr
+
+  /// Error message, empty if valid.
+  std::string validate() const;
+};
+
+struct SlamOutput {
+  TimeNs t_capture_ns = 0;
+  TrackingQuality quality = TrackingQuality::kNotInitialized;
+  bool metric = false;            ///< the map scale is known well enough (see scale_rel_std)
+  double scale_m_per_unit = 1.0;  ///< metres per map unit (ML estimate)
+  double scale_rel_std = 1.0;
+  /// Body pose in the odom frame, metres. While lost or not initialised: the prior (or the
+  /// navdata dead reckoning), with a large position_std_m; do not fuse it then.
+  Eigen::Isometry3d T_odom_body = Eigen::Isometry3d::Identity();
+  double position_std_m = 1.0;  ///< for the EKF's visual position measurement
+  /// The camera in the map (map units), valid while tracking (evaluation and debugging).
+  Eigen::Isometry3d T_map_cam = Eigen::Isometry3d::Identity();
+  double tracking_ms = 0.0;     ///< wall-clock processing time of this frame (statistics only)
+  int tracked_points = 0;       ///< map points followed into this frame (expected)
+  int inliers = 0;              ///< of which consistent with the pose
+};
+
+struct SlamStats {
+  int frames = 0, keyframes = 0, map_points = 0;  ///< frames seen; current map size
+  int keyframes_created = 0, keyframes_culled = 0, points_culled = 0;
+  int lost_frames = 0, weak_frames = 0, relocalisations = 0, initialisations = 0;
+  int ba_runs = 0;
+  double mapping_ms_total = 0.0;  ///< wall-clock time spent in mapping jobs
+  double mapping_ms_max = 0.0;
+  double mapping_wait_ms_total = 0.0;  ///< time the tracker waited for a late mapping job
+  int scale_pairs = 0, scale_pairs_rejected = 0;
+};
+
+class MonocularSlam {
+ public:
+  /// Preconditions: front.validate() empty, params.validate() empty.
+  MonocularSlam(const CameraInfo& front, const CameraMount& front_mount, SlamParams params = {});
+  ~MonocularSlam();
+  MonocularSlam(const MonocularSlam&) = delete;
+  MonocularSlam& operator=(const MonocularSlam&) = delete;
+
+  /// Raw navdata in arrival order (attitude, body velocities, sonar): the metric side of the
+  /// scale estimator and the motion hint for initialisation.
+  void add_navdata(const NavdataMessage& m);
+
+  /// One forward-camera frame (raw, distorted, grey or BGR), in capture order.
+  /// prior_T_odom_body: the estimator's body pose at the frame's capture time, if known. It
+  /// anchors the map to odom at initialisation and is a hint for relocalisation; the SLAM pose
+  /// is its own. Without it, the SLAM's navdata dead reckoning stands in.
+  SlamOutput track(const VideoFrame& frame, const std::optional<Eigen::Isometry3d>& prior_T_odom_body);
+
+  const SlamStats& stats() const;
+  const SlamParams& params() const;
+  /// Forgets the map and the scale (the next frames initialise again).
+  void reset();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace alight::slam

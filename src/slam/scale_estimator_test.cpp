@@ -1,0 +1,124 @@
+// The scale estimator on synthetic displacement pairs (with outliers and sonar jumps) and the
+// navdata dead reckoning's ground-change detection.
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "alight/slam/navdata_odometry.h"
+#include "alight/slam/scale_estimator.h"
+
+namespace alight::slam {
+namespace {
+
+struct Synthetic {
+  std::vector<ScalePair> pairs;
+};
+
+/// Pairs as a flight produces them: visual displacements in map units, metric ones = lambda x
+/// visual with sonar noise (vertical), flow noise + a per-run scale error (horizontal).
+Synthetic make_pairs(double lambda, int n, double outlier_share, double horizontal_scale_error, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n01(0, 1);
+  std::uniform_real_distribution<double> u01(0, 1);
+  Synthetic s;
+  for (int i = 0; i < n; ++i) {
+    ScalePair p;
+    const Eigen::Vector3d true_m(0.3 * n01(rng), 0.3 * n01(rng), 0.25 * n01(rng));
+    p.visual = true_m / lambda + 0.003 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    p.metric = true_m;
+    p.metric.head<2>() *= 1.0 + horizontal_scale_error;
+    p.metric.head<2>() += 0.01 * Eigen::Vector2d(n01(rng), n01(rng));
+    p.metric.z() += 0.011 * n01(rng);
+    if (u01(rng) < outlier_share) p.metric += Eigen::Vector3d(0.5 * n01(rng), 0.5 * n01(rng), 0.4 + 0.3 * u01(rng));
+    s.pairs.push_back(p);
+  }
+  return s;
+}
+
+TEST(ScaleEstimator, ClosedFormIsExactWithoutNoise) {
+  std::vector<ScalePair> pairs(3);
+  pairs[0].visual = {0.1, 0.0, 0.2};
+  pairs[1].visual = {0.0, -0.3, 0.1};
+  pairs[2].visual = {0.2, 0.1, -0.4};
+  for (auto& p : pairs) p.metric = 1.7 * p.visual;
+  EXPECT_NEAR(ScaleEstimator::closed_form(pairs, {true, true, true}, ScaleParams{}), 1.7, 1e-9);
+}
+
+TEST(ScaleEstimator, RecoversScaleDespiteOutliers) {
+  const double lambda = 2.5;
+  const Synthetic s = make_pairs(lambda, 120, 0.2, 0.0, 7);
+  ScaleEstimator est;
+  for (const auto& p : s.pairs) est.add(p);
+  ASSERT_TRUE(est.valid());
+  EXPECT_NEAR(est.scale() / lambda, 1.0, 0.01) << "rejected " << est.rejected();
+  EXPECT_GE(est.rejected(), 15);  // most of the ~24 outliers
+  EXPECT_LT(est.rel_std(), 0.02);
+  // Without the rejection the same pairs give a biased scale: the test can fail.
+  std::vector<bool> all(s.pairs.size(), true);
+  const double naive = ScaleEstimator::closed_form(s.pairs, all, ScaleParams{});
+  EXPECT_GT(std::abs(naive / lambda - 1.0), 0.05);
+}
+
+TEST(ScaleEstimator, HorizontalFlowScaleErrorIsDownWeighted) {
+  // A 3 % flow scale error: with the default weighting the estimate stays within 1 %.
+  const double lambda = 0.8;
+  const Synthetic s = make_pairs(lambda, 80, 0.0, 0.03, 3);
+  ScaleEstimator est;
+  for (const auto& p : s.pairs) est.add(p);
+  EXPECT_NEAR(est.scale() / lambda, 1.0, 0.01);
+  ScaleParams equal;
+  equal.horizontal_weight = 1.0;
+  ScaleEstimator naive(equal);
+  for (const auto& p : s.pairs) naive.add(p);
+  EXPECT_GT(naive.scale() / lambda - 1.0, 0.012);  // pulled toward the flow's +3 %
+}
+
+TEST(ScaleEstimator, PairsAcrossASonarJumpLeaveTheVerticalOut) {
+  const double lambda = 1.3;
+  ScaleEstimator est;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0, 1);
+  for (int i = 0; i < 40; ++i) {
+    ScalePair p;
+    p.visual = Eigen::Vector3d(0.2 * n01(rng), 0.2 * n01(rng), 0.2 * n01(rng));
+    p.metric = lambda * p.visual;
+    if (i % 3 == 0) {
+      p.metric.z() += 0.14;  // flew over the box: the sonar range dropped by its height
+      p.vertical_valid = false;
+    }
+    est.add(p);
+  }
+  EXPECT_NEAR(est.scale() / lambda, 1.0, 1e-6);
+  EXPECT_EQ(est.rejected(), 0);
+}
+
+TEST(NavdataOdometry, SonarStepOverTheBoxKeepsTheHeight) {
+  NavdataOdometry odo;
+  NavdataMessage m;
+  m.flight_state = FlightState::kHovering;
+  m.altitude_m = 1.0;
+  for (int i = 0; i <= 400; ++i) {  // 2 s at 200 Hz, flying forward at 0.5 m/s at 1 m
+    m.t_capture_ns = ms_to_ns(5.0 * i);
+    m.velocity_body_mps = {0.5, 0.0, 0.0};
+    m.sonar_altitude_m.reset();
+    if (i % 8 == 0) m.sonar_altitude_m = i > 200 ? 0.86 : 1.0;  // box (0.14 m) below from 1 s on
+    odo.add(m);
+  }
+  EXPECT_EQ(odo.latest().ground_jumps, 1);
+  EXPECT_NEAR(odo.latest().p_odom_m.z(), 1.0, 1e-9);
+  EXPECT_NEAR(odo.latest().p_odom_m.x(), 1.0, 0.01);
+  // A genuine climb at the same rate as the range change is not a jump.
+  NavdataOdometry climb;
+  for (int i = 0; i <= 200; ++i) {
+    m.t_capture_ns = ms_to_ns(5.0 * i);
+    m.velocity_body_mps = {0.0, 0.0, 0.5};
+    m.sonar_altitude_m.reset();
+    if (i % 8 == 0) m.sonar_altitude_m = 1.0 + 0.5 * 0.005 * i;
+    climb.add(m);
+  }
+  EXPECT_EQ(climb.latest().ground_jumps, 0);
+  EXPECT_NEAR(climb.latest().p_odom_m.z(), 1.5, 1e-6);
+}
+
+}  // namespace
+}  // namespace alight::slam

@@ -1,0 +1,168 @@
+// MonocularSlam on rendered flights of the simulator (room scene, shipped front calibration)
+// against ground truth: take-off initialisation, tracking over a forward approach, metric
+// scale, determinism of the mapping thread, relocalisation after a camera blackout.
+#include "alight/slam/slam.h"
+
+#include <gtest/gtest.h>
+
+#include <map>
+
+#include "alight/camera/mount.h"
+#include "alight/render/scene.h"
+#include "alight/sim/rendered_scene.h"
+#include "alight/sim/simulator.h"
+
+namespace alight::slam {
+namespace {
+
+struct Flight {
+  CameraInfo front;
+  std::vector<NavdataMessage> navdata;  ///< arrival order
+  std::vector<VideoFrame> frames;       ///< arrival order (front camera)
+  std::map<TimeNs, Eigen::Isometry3d> truth;  ///< T_world_body at every physics step
+  Eigen::Isometry3d T_world_odom = Eigen::Isometry3d::Identity();
+};
+
+/// Take-off 1.2 m behind the pad, then a slow forward climb toward it, then hover (~8.5 s).
+const Flight& approach_flight() {
+  static const Flight flight = [] {
+    Flight f;
+    auto scene = render::load_scene(render::default_scene_path("room"));
+    EXPECT_TRUE(scene.ok());
+    auto front = load_camera_info(default_calibration_path(CameraId::kFront));
+    auto bottom = load_camera_info(default_calibration_path(CameraId::kBottom));
+    EXPECT_TRUE(front.ok() && bottom.ok());
+    f.front = *front;
+    auto imager = std::make_shared<RenderedScene>(std::make_shared<render::Scene>(std::move(*scene)), *front, *bottom);
+    SimParams p;
+    p.seed = 3;
+    p.start.p_world_m = {-1.2, 0.0, 0.0};
+    Simulator sim(p, *front, *bottom, imager);
+    sim.takeoff();
+    f.T_world_odom.translation() = Eigen::Vector3d(-1.2, 0.0, 0.0);
+    while (sim.now_ns() < s_to_ns(8.5)) {
+      const double t = ns_to_s(sim.now_ns());
+      DroneCommand u = DroneCommand::hover_in_place();
+      if (t >= 4.5 && t < 7.5) u = {0.0, -0.08, 0.0, 0.1, false};
+      sim.set_command(u);
+      const DroneInputs in = sim.spin(ms_to_ns(5));
+      f.truth[sim.now_ns()] = sim.T_world_body();
+      for (const auto& m : in.navdata) f.navdata.push_back(m);
+      for (const auto& fr : in.frames)
+        if (fr.camera == CameraId::kFront) f.frames.push_back(fr);
+    }
+    return f;
+  }();
+  return flight;
+}
+
+Eigen::Vector3d true_position(const Flight& f, TimeNs t) {
+  auto it = f.truth.lower_bound(t);
+  if (it == f.truth.end()) return f.truth.rbegin()->second.translation();
+  return it->second.translation();
+}
+
+struct RunResult {
+  std::vector<SlamOutput> out;
+  SlamStats stats;
+  double ate_rmse_m = 0;
+  int tracked = 0;
+  double final_scale_error = 1;
+};
+
+/// Runs the SLAM over the flight in arrival order; `blank` blacks out frames in [t0, t1).
+RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs blank_t1 = -1) {
+  MonocularSlam slam(f.front, ardrone_mount(CameraId::kFront), params);
+  RunResult r;
+  std::size_t nav = 0;
+  double sq = 0;
+  for (const auto& fr : f.frames) {
+    while (nav < f.navdata.size() && f.navdata[nav].t_arrival_ns <= fr.t_arrival_ns) slam.add_navdata(f.navdata[nav++]);
+    VideoFrame frame = fr;
+    if (fr.t_capture_ns >= blank_t0 && fr.t_capture_ns < blank_t1) frame.image = cv::Mat::zeros(fr.image.size(), CV_8UC1);
+    const SlamOutput o = slam.track(frame, std::nullopt);
+    r.out.push_back(o);
+    if (o.quality == TrackingQuality::kGood || o.quality == TrackingQuality::kWeak) {
+      const Eigen::Vector3d p_world = f.T_world_odom * o.T_odom_body.translation();
+      sq += (p_world - true_position(f, fr.t_capture_ns)).squaredNorm();
+      ++r.tracked;
+    }
+  }
+  r.stats = slam.stats();
+  r.ate_rmse_m = r.tracked > 0 ? std::sqrt(sq / r.tracked) : 1e9;
+  return r;
+}
+
+SlamParams test_params() {
+  SlamParams p;
+  p.synchronous_mapping = true;
+  return p;
+}
+
+TEST(MonocularSlam, ParamsValidate) {
+  EXPECT_EQ(SlamParams{}.validate(), "");
+  SlamParams bad;
+  bad.good_ratio = 0.1;
+  EXPECT_NE(bad.validate(), "");
+}
+
+TEST(MonocularSlam, InitialisesOnTheTakeoffAndTracksTheApproach) {
+  // GIVEN a take-off and a forward approach rendered by the simulator
+  const Flight& f = approach_flight();
+  ASSERT_GT(f.frames.size(), 200u);
+  // WHEN the SLAM runs on its forward frames and navdata
+  const RunResult r = run(f, test_params());
+  // THEN it initialises during the climb (no up-and-down manoeuvre), tracks nearly every
+  // later frame and follows the truth to a few centimetres with a metric scale
+  int first = -1;
+  for (std::size_t i = 0; i < r.out.size(); ++i)
+    if (r.out[i].quality != TrackingQuality::kNotInitialized) {
+      first = static_cast<int>(i);
+      break;
+    }
+  ASSERT_GE(first, 0);
+  EXPECT_LT(ns_to_s(r.out[first].t_capture_ns), 2.0);
+  EXPECT_GE(r.stats.keyframes_created, 5);
+  EXPECT_EQ(r.stats.lost_frames, 0);
+  EXPECT_GT(r.tracked, static_cast<int>(r.out.size()) - first - 5);
+  EXPECT_LT(r.ate_rmse_m, 0.05) << "tracked " << r.tracked;
+  EXPECT_TRUE(r.out.back().metric) << "scale rel std " << r.out.back().scale_rel_std;
+}
+
+TEST(MonocularSlam, MappingThreadGivesTheSameResultAsSynchronousMapping) {
+  const Flight& f = approach_flight();
+  SlamParams async = test_params();
+  async.synchronous_mapping = false;
+  Flight shortened = f;
+  shortened.frames.resize(std::min<std::size_t>(f.frames.size(), 150));
+  const RunResult a = run(shortened, async), b = run(shortened, test_params());
+  ASSERT_EQ(a.out.size(), b.out.size());
+  for (std::size_t i = 0; i < a.out.size(); ++i) {
+    ASSERT_EQ(a.out[i].quality, b.out[i].quality) << i;
+    ASSERT_EQ(a.out[i].T_odom_body.translation(), b.out[i].T_odom_body.translation()) << i;
+  }
+}
+
+TEST(MonocularSlam, RelocalisesAfterACameraBlackout) {
+  // GIVEN the approach with 0.5 s of black frames in the middle of the forward flight
+  const Flight& f = approach_flight();
+  const TimeNs t0 = s_to_ns(5.5), t1 = s_to_ns(6.0);
+  const RunResult r = run(f, test_params(), t0, t1);
+  // THEN tracking is lost during the blackout, relocalises when the view returns, and the
+  // trajectory after it is as good as before
+  int lost_in = 0, good_after = 0, after = 0;
+  for (const auto& o : r.out) {
+    if (o.t_capture_ns >= t0 + ms_to_ns(40) && o.t_capture_ns < t1) lost_in += o.quality == TrackingQuality::kLost;
+    if (o.t_capture_ns >= t1 + ms_to_ns(200)) {
+      ++after;
+      good_after += o.quality == TrackingQuality::kGood;
+    }
+  }
+  EXPECT_GE(lost_in, 12);
+  EXPECT_GE(r.stats.relocalisations, 1);
+  EXPECT_GE(good_after, after - 2);
+  EXPECT_LT(r.ate_rmse_m, 0.06);
+}
+
+}  // namespace
+}  // namespace alight::slam
