@@ -20,9 +20,23 @@ struct Tracer {
   uint8_t* base;
   int stride;
   int off[8];
+  // Gradients (image coordinates = padded - 1), or null: then any edge neighbour continues.
+  const int16_t* gx = nullptr;
+  const int16_t* gy = nullptr;
+  int gstride = 0;
 
   explicit Tracer(cv::Mat& padded) : base(padded.data), stride(int(padded.step)) {
     for (int d = 0; d < 8; ++d) off[d] = kDy[d] * stride + kDx[d];
+  }
+
+  // One edge continues into a neighbour only if their gradients point to the same side: the
+  // two edges of a thin line (or of a ring's inner and outer boundary a pixel apart) have
+  // opposite gradients and stay separate contours.
+  bool same_side(int x, int y, int d) const {
+    if (!gx) return true;
+    const int i = (y - 1) * gstride + (x - 1);
+    const int j = i + kDy[d] * gstride + kDx[d];
+    return int(gx[i]) * gx[j] + int(gy[i]) * gy[j] > 0;
   }
 
   // Follows untraced pixels from (x, y) (padded coordinates), preferring the smallest turn
@@ -36,7 +50,7 @@ struct Tracer {
       if (dir < 0) {
         static constexpr int kOrder[8] = {0, 2, 4, 6, 1, 3, 5, 7};
         for (int d : kOrder) {
-          if (p[off[d]] == kEdge) {
+          if (p[off[d]] == kEdge && same_side(x, y, d)) {
             next = d;
             break;
           }
@@ -45,7 +59,7 @@ struct Tracer {
         static constexpr int kTurn[7] = {0, 1, -1, 2, -2, 3, -3};
         for (int t : kTurn) {
           const int d = (dir + t) & 7;
-          if (p[off[d]] == kEdge) {
+          if (p[off[d]] == kEdge && same_side(x, y, d)) {
             next = d;
             break;
           }
@@ -66,13 +80,20 @@ struct Tracer {
 }  // namespace
 
 void link_edges_padded(cv::Mat& padded, int min_length, std::vector<cv::Point>& points,
-                       std::vector<Contour>& contours) {
+                       std::vector<Contour>& contours, const cv::Mat* dx, const cv::Mat* dy) {
   assert(padded.type() == CV_8UC1);
   points.clear();
   contours.clear();
   const int H = padded.rows - 2, W = padded.cols - 2;
   if (H <= 0 || W <= 0) return;
   Tracer tr(padded);
+  if (dx && dy) {
+    CV_Assert(dx->type() == CV_16SC1 && dy->type() == CV_16SC1 && dx->size() == dy->size() &&
+              dx->rows == H && dx->cols == W && dx->isContinuous() && dy->isContinuous());
+    tr.gx = dx->ptr<int16_t>();
+    tr.gy = dy->ptr<int16_t>();
+    tr.gstride = W;
+  }
   std::vector<cv::Point> bwd;
   for (int y = 1; y <= H; ++y) {
     uint8_t* row = padded.ptr<uint8_t>(y);

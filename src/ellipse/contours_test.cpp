@@ -143,5 +143,33 @@ TEST(LinkEdges, EmptyAndTinyImages) {
   EXPECT_FALSE(contours.empty());  // a solid block still links without crashing
 }
 
+TEST(LinkEdges, OppositeGradientsStaySeparateContours) {
+  // The two edges of a thin dark line, on adjacent rows: 8-connected, but their gradients point
+  // away from each other (the line is darker than both sides).
+  cv::Mat padded(22, 62, CV_8UC1, cv::Scalar(0));
+  cv::Mat dx(20, 60, CV_16SC1, cv::Scalar(0)), dy(20, 60, CV_16SC1, cv::Scalar(0));
+  for (int x = 5; x < 45; ++x) {
+    padded.at<uint8_t>(10 + 1, x + 1) = 255;
+    padded.at<uint8_t>(11 + 1, x + 1) = 255;
+    dy.at<int16_t>(10, x) = -120;  // brighter above row 10
+    dy.at<int16_t>(11, x) = 120;   // brighter below row 11
+  }
+  cv::Mat plain = padded.clone();
+  std::vector<cv::Point> pts;
+  std::vector<Contour> contours;
+  link_edges_padded(padded, 10, pts, contours, &dx, &dy);
+  ASSERT_EQ(contours.size(), 2u);
+  for (const Contour& c : contours) {
+    EXPECT_EQ(c.size(), 40);
+    for (int i = c.begin; i < c.end; ++i) EXPECT_EQ(pts[i].y, pts[c.begin].y);
+  }
+  // Without the gradients the trace wanders between the rows.
+  link_edges_padded(plain, 10, pts, contours);
+  bool mixed = false;
+  for (const Contour& c : contours)
+    for (int i = c.begin; i < c.end; ++i) mixed |= pts[i].y != pts[c.begin].y;
+  EXPECT_TRUE(mixed);
+}
+
 }  // namespace
 }  // namespace alight

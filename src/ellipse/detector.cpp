@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cassert>
 #include <chrono>
+#include <climits>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
@@ -70,6 +72,9 @@ std::string EllipseParams::validate() const {
   if (min_support_ratio < 0) return "min_support_ratio must be >= 0";
   if (!(min_semi_minor_px > 0)) return "min_semi_minor_px must be > 0";
   if (!(max_axis_ratio >= 1)) return "max_axis_ratio must be >= 1";
+  if (refine_upsample < 0 || refine_upsample > 4) return "refine_upsample must be in [0, 4]";
+  if (!(refine_max_b_px >= 0)) return "refine_max_b_px must be >= 0";
+  if (refine_max_regions < 0) return "refine_max_regions must be >= 0";
   if (!(nms_relative >= 0)) return "nms_relative must be >= 0";
   return {};
 }
@@ -275,6 +280,12 @@ void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const 
     t1 = -t;
     total = -total;
   }
+  int x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+  for (int i = i0; i <= i1; ++i) {
+    const cv::Point& q = raw[i % n];
+    x0 = std::min(x0, q.x), y0 = std::min(y0, q.y), x1 = std::max(x1, q.x), y1 = std::max(y1, q.y);
+  }
+  arc.raw_box = cv::Rect(x0, y0, x1 - x0 + 1, y1 - y0 + 1);
   arc.p0 = p0;
   arc.p1 = p1;
   arc.t0 = t0;
@@ -455,7 +466,10 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     for (int g : group_)
       fit_pts_.insert(fit_pts_.end(), arc_pts_.begin() + arcs_[g].begin,
                       arc_pts_.begin() + arcs_[g].end);
-    if (!validate_candidate(fit_pts_, &*e)) continue;
+    if (!validate_candidate(fit_pts_, &*e)) {
+      propose(*e);
+      continue;
+    }
     // Completion: arcs of the same polarity lying on the ellipse join the group (pieces the
     // chaining could not reach across large gaps); the ellipse is refitted if any joined.
     const size_t before = group_.size();
@@ -502,6 +516,103 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
   }
 }
 
+// Step 7 input: a rejected group's ellipse, if small, with the box of its arcs' input pixels.
+void EllipseDetector::propose(const Ellipse& e) {
+  const EllipseParams& p = params_;
+  if (p.refine_upsample < 2 || !(e.b < p.refine_max_b_px) || !(e.a <= p.max_axis_ratio * e.b) ||
+      !(e.residual < 3 * p.max_residual))
+    return;
+  Proposal pr{e, arcs_[group_.front()].raw_box};
+  for (int g : group_) pr.raw_box |= arcs_[g].raw_box;
+  proposals_.push_back(pr);
+}
+
+namespace {
+
+// The parameters of the second pass on a region upsampled by k: the lengths that the paper and
+// the defaults give in pixels of the detector's input apply to the upsampled pixels (the
+// ellipses still come out in output coordinates through the region's point map, so lengths
+// compared with output coordinates are divided by k).
+EllipseParams fine_params(const EllipseParams& p, int k) {
+  EllipseParams f = p;
+  const double s = 1.0 / k;
+  f.dp_epsilon_px *= s;
+  f.short_segment_px *= s;
+  f.group_max_gap_px *= s;
+  f.max_rms_px *= s;
+  f.inlier_px *= s;
+  f.refine_upsample = 0;
+  return f;
+}
+
+// Bilinear sample of a CV_32FC2 map at (x, y), clamped to the map.
+cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
+  x = std::clamp(x, 0.0f, float(map.cols - 1));
+  y = std::clamp(y, 0.0f, float(map.rows - 1));
+  const int x0 = std::min(int(x), map.cols - 2), y0 = std::min(int(y), map.rows - 2);
+  const float fx = x - float(x0), fy = y - float(y0);
+  const cv::Point2f* r0 = map.ptr<cv::Point2f>(y0) + x0;
+  const cv::Point2f* r1 = map.ptr<cv::Point2f>(y0 + 1) + x0;
+  const cv::Point2f top = r0[0] + (r0[1] - r0[0]) * fx, bot = r1[0] + (r1[1] - r1[0]) * fx;
+  return top + (bot - top) * fy;
+}
+
+}  // namespace
+
+// Step 7: steps 1-6 again on the regions of the small rejected candidates, upsampled.
+void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
+                                   std::vector<Ellipse>& found, EllipseStats& st) {
+  const int k = params_.refine_upsample;
+  if (k < 2 || proposals_.empty() || src.cols < 2 || src.rows < 2) return;
+  if (!fine_) fine_ = std::make_unique<EllipseDetector>(fine_params(params_, k));
+  std::sort(proposals_.begin(), proposals_.end(), [](const Proposal& x, const Proposal& y) {
+    return x.e.coverage * x.e.support > y.e.coverage * y.e.support;
+  });
+  const cv::Rect image(0, 0, src.cols, src.rows);
+  std::vector<cv::Rect> regions;
+  for (const Proposal& pr : proposals_) {
+    if (int(regions.size()) >= params_.refine_max_regions) break;
+    // The ellipse's extent around where its arcs lie: the offset and the half extents are
+    // estimated in output pixels, which are input pixels up to the map's local scale (~1).
+    const cv::Point2f bc(float(pr.raw_box.x + 0.5 * (pr.raw_box.width - 1)),
+                         float(pr.raw_box.y + 0.5 * (pr.raw_box.height - 1)));
+    const cv::Point2f bo = point_map ? sample_map(*point_map, bc.x, bc.y) : bc;
+    const double c = std::cos(pr.e.theta), s = std::sin(pr.e.theta);
+    const double hx = std::hypot(pr.e.a * c, pr.e.b * s), hy = std::hypot(pr.e.a * s, pr.e.b * c);
+    const double m = 4.0 + 0.15 * std::max(hx, hy);
+    const double cx = bc.x + (pr.e.cx - bo.x), cy = bc.y + (pr.e.cy - bo.y);
+    cv::Rect r(int(std::floor(cx - hx - m)), int(std::floor(cy - hy - m)), 0, 0);
+    r.width = int(std::ceil(cx + hx + m)) - r.x + 1;
+    r.height = int(std::ceil(cy + hy + m)) - r.y + 1;
+    r = (r | pr.raw_box) & image;
+    if (r.width < 8 || r.height < 8) continue;
+    bool covered = false;
+    for (const cv::Rect& q : regions) covered |= (r & q).area() > 0.7 * r.area();
+    if (covered) continue;
+    regions.push_back(r);
+  }
+  for (const cv::Rect& r : regions) {
+    cv::resize(src(r), roi_up_, cv::Size(r.width * k, r.height * k), 0, 0, cv::INTER_LINEAR);
+    // Upsampled pixel (x, y) is input pixel (r.x + (x + 0.5) / k - 0.5, ...) (cv::resize's
+    // pixel-centre convention), and through the point map an output position.
+    roi_map_.create(roi_up_.size(), CV_32FC2);
+    const float inv_k = 1.0f / float(k), off = 0.5f * inv_k - 0.5f;
+    for (int y = 0; y < roi_map_.rows; ++y) {
+      cv::Point2f* row = roi_map_.ptr<cv::Point2f>(y);
+      const float ry = float(r.y) + float(y) * inv_k + off;
+      for (int x = 0; x < roi_map_.cols; ++x) {
+        const float rx = float(r.x) + float(x) * inv_k + off;
+        row[x] = point_map ? sample_map(*point_map, rx, ry) : cv::Point2f(rx, ry);
+      }
+    }
+    EllipseStats fst;
+    const std::vector<Ellipse> more = fine_->detect(roi_up_, &fst, &roi_map_);
+    ++st.refine_regions;
+    st.refine_found += int(more.size());
+    found.insert(found.end(), more.begin(), more.end());
+  }
+}
+
 void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   const double tol = 1.5 * params_.inlier_px;
   const double reach = e.a + 3 * tol;
@@ -540,7 +651,7 @@ std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* 
   st.edges_ms = ms_since(t);
 
   // Step 2. Edge linking into ordered contours; contours under l pixels are dropped.
-  link_edges_padded(padded_, params_.min_contour_px, raw_pts_, contours_);
+  link_edges_padded(padded_, params_.min_contour_px, raw_pts_, contours_, &dx_, &dy_);
   st.contours = int(contours_.size());
   // Contour points in output coordinates (through the point map if given).
   pts_.resize(raw_pts_.size());
@@ -584,10 +695,16 @@ std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* 
   st.curves_ms = ms_since(t);
 
   // Steps 5-6. Curve grouping with ElliFit checks, validation of each group's ellipse.
+  proposals_.clear();
   group_and_fit(found, st);
   st.group_ms = ms_since(t);
 
-  // Step 7. Non-maximum suppression: the best of near-identical ellipses.
+  // Step 7. Scale-aware second pass on the small candidates that were rejected.
+  refine_small(gray.channels() == 1 && gray.depth() == CV_8U ? gray : gray8_, point_map, found,
+               st);
+  st.refine_ms = ms_since(t);
+
+  // Step 8. Non-maximum suppression: the best of near-identical ellipses.
   std::sort(found.begin(), found.end(), [](const Ellipse& x, const Ellipse& y) {
     if (x.coverage != y.coverage) return x.coverage > y.coverage;
     return x.support > y.support;

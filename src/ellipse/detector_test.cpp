@@ -232,10 +232,32 @@ cv::Mat render_oblique_pad(const Ellipse& outer, double background, unsigned see
   return img;
 }
 
+// Smaller still (a = 20, b = 5.2 px): the ring's long sides are about a pixel wide and lie a
+// pixel or two from the H; at the input's resolution no group of arcs validates, and the second
+// pass (step 7: the rejected small candidate's region upsampled 2x) finds the outer edge.
+TEST(EllipseDetector, SecondPassFindsSmallerThinRings) {
+  for (const double theta : {0.0, 0.15}) {
+    const Ellipse g = make_ellipse(160.3 + 3 * theta, 120.6, 20.0, 20.0 * 0.2588, theta);
+    const cv::Mat img = render_oblique_pad(g, 170.0, unsigned(17 + 10 * theta + 170.0));
+    EllipseParams single;
+    single.refine_upsample = 0;
+    EXPECT_EQ(find_match(EllipseDetector(single).detect(img), g), nullptr) << theta;
+    EllipseStats st;
+    const auto found = EllipseDetector().detect(img, &st);
+    EXPECT_GE(st.refine_regions, 1);
+    const Ellipse* d = find_match(found, g);
+    ASSERT_NE(d, nullptr) << theta;
+    EXPECT_LT(std::hypot(d->cx - g.cx, d->cy - g.cy), 0.5) << theta;
+    EXPECT_NEAR(d->b, g.b, 1.0) << theta;
+    EXPECT_LT(angle_diff(d->theta, g.theta), 0.05) << theta;
+  }
+}
+
 // KNOWN FAILURE, disabled: the target for thin rings at oblique views (recall 0.9 at 5 <= b < 8
 // px). With the default parameters 5 of the 6 views are found (theta -0.3 on the bright background
-// is missed); blur_sigma 0.8 finds all 6 but does not raise the eval's recall for 5 <= b < 8 and
-// adds false frames. Run with --gtest_also_run_disabled_tests.
+// is missed: no rejected candidate near it proposes its region to the second pass); blur_sigma 0.8
+// finds all 6 but does not raise the eval's recall for 5 <= b < 8 and adds false frames. Run with
+// --gtest_also_run_disabled_tests.
 TEST(EllipseDetector, DISABLED_FindsSmallThinRingOfAnObliquePad) {
   // cos(75 deg) = 0.259: a = 27 px, b = 7 px.
   int found_count = 0, trials = 0;

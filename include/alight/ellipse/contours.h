@@ -27,8 +27,12 @@ void link_edges(const cv::Mat& edges, int min_length, std::vector<cv::Point>& po
 
 /// As above, for an edge map already stored with a one-pixel zero border inside `padded`
 /// (CV_8UC1, (h+2) x (w+2), edges = 255); traced pixels are marked 128 (still non-zero).
+/// With the image gradients dx, dy (CV_16SC1, h x w, continuous), a contour only continues into
+/// a neighbour whose gradient points to the same side (positive dot product): the two edges of
+/// a thin dark or bright line, a pixel or two apart, stay two contours.
 void link_edges_padded(cv::Mat& padded, int min_length, std::vector<cv::Point>& points,
-                       std::vector<Contour>& contours);
+                       std::vector<Contour>& contours, const cv::Mat* dx = nullptr,
+                       const cv::Mat* dy = nullptr);
 
 /// Douglas-Peucker simplification of the open polyline pts (Douglas & Peucker 1973): appends to
 /// `vertices` the indices (into pts) of the kept points, first and last included, in order; every

@@ -7,18 +7,23 @@
 //
 //   1. edge detection (Canny on Sobel gradients, thresholds adapted to the image's gradient
 //      distribution)                                 -> thin edge map
-//   2. edge linking, contours under l = 10 px dropped -> ordered contours
+//   2. edge linking (only between pixels whose gradients point to the same side), contours under
+//      l = 10 px dropped                             -> ordered contours
 //   3. Douglas-Peucker, eps = 1.5 px                  -> polylines
 //   4. curve segmentation (curvature sign, neighbouring lengths, tangent angle) -> convex arcs
 //   5. curve grouping (close end points, similar end tangents, convex as a whole)
 //   6. ElliFit on each group, kept if rho < 0.075 and the ellipse is well covered
-//   7. non-maximum suppression of duplicates
+//   7. scale-aware second pass (not in the paper): small candidates that step 6 rejected are
+//      detected again, steps 1-6, in their region upsampled (the paper's pixel parameters then
+//      apply at a finer scale: thin rings, short contours, coarse polygons of small ellipses)
+//   8. non-maximum suppression of duplicates
 //
 // The detector is general: it runs on any grey image without calibration. With a point map it
 // detects edges in the raw (distorted) image and maps only the contour points, so ellipses come
 // out in the map's (rectified) frame without remapping the image.
 
 #include <opencv2/core/mat.hpp>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -57,7 +62,11 @@ struct EllipseParams {
   double min_support_ratio = 0.5;  ///< inliers >= ratio * perimeter * coverage
   double min_semi_minor_px = 3.0;  ///< smallest b [px]
   double max_axis_ratio = 12.0;    ///< largest a / b
-  // Step 7: non-maximum suppression.
+  // Step 7: scale-aware second pass on small candidates.
+  int refine_upsample = 2;         ///< region upsampling factor; 0 or 1 = no second pass
+  double refine_max_b_px = 10.0;   ///< candidates with b below this get the second pass [px]
+  int refine_max_regions = 4;      ///< at most this many regions per frame
+  // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
 
   /// Empty if the parameters are usable, else what is wrong (one line).
@@ -67,10 +76,11 @@ struct EllipseParams {
 /// Per-frame statistics: times in milliseconds (steady clock, for profiling only), counts.
 struct EllipseStats {
   double edges_ms = 0, link_ms = 0, lines_ms = 0, curves_ms = 0, group_ms = 0, fit_ms = 0,
-         nms_ms = 0, total_ms = 0;
+         refine_ms = 0, nms_ms = 0, total_ms = 0;
   double canny_low = 0, canny_high = 0;
   int edge_pixels = 0, contours = 0, vertices = 0, arcs = 0, groups = 0, fits = 0, candidates = 0,
       ellipses = 0;
+  int refine_regions = 0, refine_found = 0;  ///< second pass: regions run, ellipses found there
 };
 
 /// The detector with its reusable per-frame buffers (not thread safe; one per thread).
@@ -101,6 +111,12 @@ class EllipseDetector {
     float turn = 0;          ///< total turning [rad], > 0
     float length = 0;        ///< polyline length [px]
     int polarity = 0;        ///< +1 brighter inside the arc's curvature, -1 darker, 0 mixed
+    cv::Rect raw_box;        ///< bounding box of the arc's pixels in the input image
+  };
+  /// A small ellipse hypothesis that validation rejected, for the second pass.
+  struct Proposal {
+    Ellipse e;         ///< output coordinates
+    cv::Rect raw_box;  ///< its arcs' pixels in the input image
   };
 
   void detect_edges(const cv::Mat& gray, EllipseStats& st);
@@ -111,6 +127,9 @@ class EllipseDetector {
   int arc_polarity(std::span<const cv::Point> raw, int i0, int i1) const;
   void complete_group(const Ellipse& e, int polarity);
   void group_and_fit(std::vector<Ellipse>& found, EllipseStats& st);
+  void propose(const Ellipse& e);
+  void refine_small(const cv::Mat& src, const cv::Mat* point_map, std::vector<Ellipse>& found,
+                    EllipseStats& st);
   bool validate_candidate(std::span<const cv::Point2f> pts, Ellipse* e) const;
 
   EllipseParams params_;
@@ -128,6 +147,10 @@ class EllipseDetector {
   std::vector<char> used_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
+  std::vector<Proposal> proposals_;
+  // Second pass: its own detector (second pass off) and buffers.
+  std::unique_ptr<EllipseDetector> fine_;
+  cv::Mat roi_up_, roi_map_;
 };
 
 /// One-shot convenience wrapper around EllipseDetector (allocates its buffers each call).
