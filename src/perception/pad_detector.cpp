@@ -114,6 +114,15 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   const int n_try = std::min<int>(params_.max_candidates, static_cast<int>(ellipses_.size()));
   for (int i = 0; i < n_try; ++i) {
     const Ellipse& el = ellipses_[i];
+    // The ring's other edge (or a duplicate) of a pad already verified from its outer edge: the
+    // same pad, deduplicated below anyway; not matched again.
+    bool known = false;
+    for (const PadDetection& d : result.detections) {
+      const Ellipse& o = d.ellipse_rect;
+      known |= !d.from_inner_edge && std::hypot(el.cx - o.cx, el.cy - o.cy) < std::max(2.0, 0.25 * o.b) &&
+               el.a < 1.1 * o.a && el.a > 0.7 * o.a && el.b < 1.1 * o.b && el.b > 0.7 * o.b;
+    }
+    if (known) continue;
     // Step 4a. Which edge of the ring is this? Outside the outer edge is the white quiet zone,
     // outside the inner edge the black ring.
     auto tp = Clock::now();
@@ -125,31 +134,39 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
     pose_ms += ms_since(tp);
     if (solutions.empty()) continue;
 
-    // Step 3. Landpad matching on both solutions.
+    // Step 4b first: disambiguation (pitch constraint / gravity). A candidate without a plausible
+    // solution within the believable distance is no pad (e.g. a blob on the ceiling, far away):
+    // the matcher is not run on it.
+    tp = Clock::now();
+    std::vector<RankedPose> ranked = rank_poses(solutions, up, params_.disambiguation);
+    pose_ms += ms_since(tp);
+    bool possible = false;
+    for (const RankedPose& r : ranked)
+      possible |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
+    if (!possible) continue;
+
+    // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
+    // counts as evidence: at oblique views both homographies show it).
     auto tm = Clock::now();
     const LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
     match_ms += ms_since(tm);
     if (!match.is_landpad) continue;
+    auto solution_match = [&](int solution_index) { return match.per_solution[solution_index]; };
 
-    // Step 4b. Disambiguation: pitch constraint / gravity; near-ties go to the better match.
+    // Near-ties of the disambiguation go to the better match.
     tp = Clock::now();
-    std::vector<RankedPose> ranked = rank_poses(solutions, up, params_.disambiguation);
     int chosen = ranked.front().solution_index;
     if (ranked.size() == 2 && ranked[0].plausible && ranked[1].plausible &&
         std::abs(ranked[0].tilt_from_up_rad - ranked[1].tilt_from_up_rad) < deg2rad(8.0)) {
-      const auto& m0 = match.per_solution[ranked[0].solution_index];
-      const auto& m1 = match.per_solution[ranked[1].solution_index];
+      const SolutionMatch m0 = solution_match(ranked[0].solution_index);
+      const SolutionMatch m1 = solution_match(ranked[1].solution_index);
       if (m1.evaluated && m1.score > m0.score + 0.05) chosen = ranked[1].solution_index;
-    }
-    if (!ranked.front().plausible) {
-      pose_ms += ms_since(tp);
-      continue;  // neither solution is physically possible (e.g. a pad on the ceiling)
     }
     PadDetection d;
     d.ellipse_rect = el;
     d.from_inner_edge = inner;
     d.residual = el.residual;
-    const SolutionMatch& sm = match.per_solution[chosen];
+    const SolutionMatch sm = solution_match(chosen);
     d.match_score = sm.evaluated ? std::max(sm.score, match.score) : match.score;
     d.yaw_deg = sm.evaluated ? sm.yaw_deg : match.yaw_deg;
     d.R_cam_pad = sm.evaluated ? sm.R_cam_pad : match.R_cam_pad;
@@ -166,7 +183,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       c.normal_cam = r.pose.n_in_cam;
       c.tilt_from_up_deg = rad2deg(r.tilt_from_up_rad);
       c.plausible = r.plausible;
-      const auto& m = match.per_solution[r.solution_index];
+      const SolutionMatch m = solution_match(r.solution_index);
       c.match_score = m.evaluated ? m.score : -1.0;
       c.chosen = r.solution_index == chosen;
       d.candidates.push_back(c);
