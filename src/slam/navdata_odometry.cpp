@@ -62,13 +62,40 @@ void NavdataOdometry::add(const NavdataMessage& m) {
     s.p_odom_m.z() = range + ground_offset_m_;
     z_at_last_sonar_m_ = s.p_odom_m.z();
     s.sonar_valid = true;
+    heights_.push_back({s.t_ns, s.p_odom_m.z(), s.ground_jumps, true});
   } else if (m.sonar_altitude_m) {
     last_sonar_m_.reset();  // at the sonar's floor: no range
     s.sonar_valid = false;
+    heights_.push_back({s.t_ns, 0.0, s.ground_jumps, false});
   }
   latest_ = s;
   history_.push_back(s);
   while (history_.size() > 2 && ns_to_s(s.t_ns - history_.front().t_ns) > params_.history_s) history_.pop_front();
+  while (heights_.size() > 2 && ns_to_s(s.t_ns - heights_.front().t_ns) > params_.history_s) heights_.pop_front();
+}
+
+std::optional<double> NavdataOdometry::smoothed_height(TimeNs t_ns, double half_window_s) const {
+  const TimeNs hw = s_to_ns(half_window_s);
+  int before = 0, after = 0, jumps = -1;
+  double st = 0, sz = 0, stt = 0, stz = 0, n = 0;
+  for (const auto& h : heights_) {
+    if (h.t_ns < t_ns - hw || h.t_ns > t_ns + hw) continue;
+    if (!h.valid) return std::nullopt;
+    if (jumps < 0) jumps = h.ground_jumps;
+    if (h.ground_jumps != jumps) return std::nullopt;  // the ground changed in the window
+    (h.t_ns <= t_ns ? before : after) += 1;
+    const double dt = ns_to_s(h.t_ns - t_ns);
+    st += dt;
+    sz += h.z_m;
+    stt += dt * dt;
+    stz += dt * h.z_m;
+    n += 1;
+  }
+  if (before < 2 || after < 2) return std::nullopt;
+  // Least-squares line z = a + b dt; the height at t is a.
+  const double det = n * stt - st * st;
+  if (std::abs(det) < 1e-12) return sz / n;
+  return (stt * sz - st * stz) / det;
 }
 
 std::optional<OdometrySample> NavdataOdometry::at(TimeNs t_ns) const {

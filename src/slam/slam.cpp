@@ -9,6 +9,7 @@
 #include <opencv2/video/tracking.hpp>
 #include <unordered_set>
 #include <cstdio>
+#include <deque>
 
 #include "alight/core/rotation.h"
 #include "alight/slam/navdata_odometry.h"
@@ -167,11 +168,16 @@ struct MonocularSlam::Impl {
   struct ScaleSample {
     TimeNs t_ns = 0;
     Eigen::Vector3d c_visual = Eigen::Vector3d::Zero();  ///< camera centre, odom axes, map units
+    /// The frame's pose relative to the newest keyframe then: bundle adjustment moves the
+    /// keyframes, and a displacement must be measured in one version of the map.
+    int kf_id = -1;
+    Eigen::Isometry3d T_cam_kf = Eigen::Isometry3d::Identity();
     Eigen::Vector3d c_metric = Eigen::Vector3d::Zero();  ///< camera centre, odom, metres
     int jumps = 0;
     bool sonar_valid = false;
   };
   std::optional<ScaleSample> scale_anchor;
+  std::deque<ScaleSample> scale_queue;  ///< waiting for the sonar readings after their time
 
   std::unique_ptr<MappingJob> job;
   std::future<void> job_future;
@@ -306,9 +312,9 @@ struct MonocularSlam::Impl {
         j->obs_ids.emplace_back(mp.id, o.kf_id);
       }
     }
-    // Gauge: at least two fixed poses (rotation, translation and the map's scale).
+    // Gauge: fixed poses (older observers, else the window's oldest ones).
     int fixed = static_cast<int>(std::count(j->problem.pose_fixed.begin(), j->problem.pose_fixed.end(), true));
-    for (std::size_t i = 0; i < window.size() && fixed < 2; ++i) {
+    for (std::size_t i = 0; i < window.size() && fixed < p.ba_min_fixed_poses; ++i) {
       j->problem.pose_fixed[i] = true;
       ++fixed;
     }
@@ -452,6 +458,10 @@ struct MonocularSlam::Impl {
       if (++ref->attempts > 8) start_reference(grey, t_ns, T_odom_body);
       return false;
     }
+    if (p.debug_log)
+      std::fprintf(stderr, "dbg init: ref t=%.3f now t=%.3f baseline %.4f m (odom move %.4f %.4f %.4f), %d points, parallax %.2f deg\n",
+                   ns_to_s(ref->t_ns), ns_to_s(t_ns), baseline, move_odom.x(), move_odom.y(), move_odom.z(),
+                   res.triangulated, res.median_parallax_deg);
     create_map(grey, t_ns, res, xn0, baseline);
     return true;
   }
@@ -464,6 +474,7 @@ struct MonocularSlam::Impl {
     init_scale_m_per_unit = baseline_m;  // |t| = 1 map unit between the two views
     scale.clear();
     scale_anchor.reset();
+    scale_queue.clear();
 
     Keyframe kf0;
     kf0.id = map.next_kf_id++;
@@ -918,7 +929,7 @@ struct MonocularSlam::Impl {
     // Step 4. Lost: relocalise against the keyframes.
     if (quality == TrackingQuality::kLost) {
       tracks.clear();
-      scale_anchor.reset();
+      break_scale_chain();
       if (relocalise(grey, t_ns, prior)) {
         quality = TrackingQuality::kWeak;
         inliers = static_cast<int>(tracks.size());
@@ -956,28 +967,66 @@ struct MonocularSlam::Impl {
     if (quality == TrackingQuality::kWeak) out.position_std_m *= 2.0;
   }
 
+  /// A good frame's camera centre joins the queue; its metric side is computed once the sonar
+  /// readings around its time have arrived (smoothed_height needs both sides).
   void add_scale_sample(TimeNs t_ns) {
-    const auto odo = odometry.at(t_ns);
-    if (!odo) return;
     ScaleSample s;
     s.t_ns = t_ns;
     s.c_visual = R_odom_map * (-(T_cam_map.linear().transpose() * T_cam_map.translation()));
-    s.c_metric = (odo->T_odom_body() * mount.T_body_cam).translation();
-    s.jumps = odo->ground_jumps;
-    s.sonar_valid = odo->sonar_valid;
-    if (!scale_anchor) {
-      scale_anchor = s;
-      return;
+    if (auto kf = map.keyframes.find(last_kf_id); kf != map.keyframes.end()) {
+      s.kf_id = last_kf_id;
+      s.T_cam_kf = T_cam_map * kf->second.T_cam_map.inverse();
     }
-    if (ns_to_s(t_ns - scale_anchor->t_ns) < p.scale.window_s) return;
-    ScalePair pair;
-    pair.t0_ns = scale_anchor->t_ns;
-    pair.t1_ns = t_ns;
-    pair.visual = s.c_visual - scale_anchor->c_visual;
-    pair.metric = s.c_metric - scale_anchor->c_metric;
-    pair.vertical_valid = s.jumps == scale_anchor->jumps && s.sonar_valid && scale_anchor->sonar_valid;
-    scale.add(pair);
-    scale_anchor = s;
+    scale_queue.push_back(s);
+    process_scale_queue(false);
+  }
+
+  void process_scale_queue(bool flush) {
+    const TimeNs hw = s_to_ns(p.scale.sonar_half_window_s);
+    while (!scale_queue.empty()) {
+      ScaleSample s = scale_queue.front();
+      if (!flush && s.t_ns + hw > odometry.last_sonar_ns()) break;
+      scale_queue.pop_front();
+      const auto odo = odometry.at(s.t_ns);
+      if (!odo) continue;
+      Eigen::Isometry3d T_odom_body = odo->T_odom_body();
+      const auto z = odometry.smoothed_height(s.t_ns, p.scale.sonar_half_window_s);
+      if (z) T_odom_body.translation().z() = *z;
+      s.c_metric = (T_odom_body * mount.T_body_cam).translation();
+      s.jumps = odo->ground_jumps;
+      s.sonar_valid = z.has_value();
+      if (!scale_anchor) {
+        scale_anchor = s;
+        continue;
+      }
+      if (ns_to_s(s.t_ns - scale_anchor->t_ns) < p.scale.window_s) continue;
+      ScalePair pair;
+      pair.t0_ns = scale_anchor->t_ns;
+      pair.t1_ns = s.t_ns;
+      pair.visual = visual_centre(s) - visual_centre(*scale_anchor);
+      pair.metric = s.c_metric - scale_anchor->c_metric;
+      pair.vertical_valid = s.jumps == scale_anchor->jumps && s.sonar_valid && scale_anchor->sonar_valid;
+      const bool used = scale.add(pair);
+      if (p.debug_log)
+        std::fprintf(stderr, "dbg pair %.3f-%.3f visual %.4f %.4f %.4f metric %.4f %.4f %.4f vvalid %d used %d -> %.4f\n",
+                     ns_to_s(pair.t0_ns), ns_to_s(pair.t1_ns), pair.visual.x(), pair.visual.y(), pair.visual.z(),
+                     pair.metric.x(), pair.metric.y(), pair.metric.z(), pair.vertical_valid, used, scale.scale());
+      scale_anchor = s;
+    }
+  }
+
+  /// A sample's camera centre (odom axes, map units) in the map as it is now.
+  Eigen::Vector3d visual_centre(const ScaleSample& s) const {
+    auto kf = map.keyframes.find(s.kf_id);
+    if (kf == map.keyframes.end()) return s.c_visual;
+    const Eigen::Isometry3d T = s.T_cam_kf * kf->second.T_cam_map;
+    return R_odom_map * (-(T.linear().transpose() * T.translation()));
+  }
+
+  /// Tracking broke: the samples so far still pair among themselves, not across the gap.
+  void break_scale_chain() {
+    process_scale_queue(true);
+    scale_anchor.reset();
   }
 
   void reset() {
@@ -989,6 +1038,7 @@ struct MonocularSlam::Impl {
     quality = TrackingQuality::kNotInitialized;
     scale.clear();
     scale_anchor.reset();
+    scale_queue.clear();
     prev_pyramid.clear();
     have_velocity = false;
     need_keyframe = false;

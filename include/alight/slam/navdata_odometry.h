@@ -44,6 +44,13 @@ class NavdataOdometry {
   const OdometrySample& latest() const { return latest_; }
   /// The state at t, interpolated between samples (held at the ends); nullopt before start.
   std::optional<OdometrySample> at(TimeNs t_ns) const;
+  /// The body height at t from a straight line fitted to the sonar heights (range plus the
+  /// ground below) within t +- half_window_s: the sonar's noise averaged, for the scale
+  /// estimator. nullopt unless there are valid readings on both sides of t (>= 2 each) and no
+  /// ground change was detected in the window.
+  std::optional<double> smoothed_height(TimeNs t_ns, double half_window_s) const;
+  /// Capture time of the newest sonar reading (0 before any).
+  TimeNs last_sonar_ns() const { return heights_.empty() ? 0 : heights_.back().t_ns; }
   void reset();
 
  private:
@@ -55,6 +62,13 @@ class NavdataOdometry {
   double z_at_last_sonar_m_ = 0.0;
   OdometrySample latest_;
   std::deque<OdometrySample> history_;
+  struct Height {
+    TimeNs t_ns;
+    double z_m;      ///< range + ground offset
+    int ground_jumps;
+    bool valid;      ///< false: the sonar read its floor
+  };
+  std::deque<Height> heights_;
 };
 
 }  // namespace alight::slam

@@ -27,14 +27,15 @@ namespace alight::slam {
 
 struct ScaleParams {
   double sigma_visual = 0.01;     ///< sigma_P: noise of a visual displacement (map units ~ m)
-  double sigma_metric = 0.012;    ///< sigma_I: noise of a vertical metric displacement (two sonar readings), metres
+  double sigma_metric = 0.006;    ///< sigma_I: noise of a vertical metric displacement (two smoothed sonar heights), metres
   double horizontal_weight = 0.1; ///< weight of the flow-based horizontal components (0..1)
   double window_s = 0.5;          ///< a pair spans this much time
+  double sonar_half_window_s = 0.15; ///< sonar heights are line-fitted over +- this (noise down)
   double min_metric_m = 0.03;     ///< pairs with less (weighted) motion carry no information
   double outlier_k = 3.0;         ///< rejection threshold, robust standard deviations
   double residual_floor_m = 0.02; ///< residuals below this are never outliers
   int rounds = 5;                 ///< re-estimation rounds
-  int min_pairs = 3;              ///< fewer pairs: no estimate
+  int min_pairs = 2;              ///< fewer pairs: no estimate
   int max_pairs = 600;            ///< oldest pairs are dropped beyond this
   std::string validate() const;
 };

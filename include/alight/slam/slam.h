@@ -62,8 +62,8 @@ struct SlamParams {
   int lost_frames_to_relocalise = 1; ///< consecutive lost frames before relocalisation starts
 
   // Initialisation (two views).
-  double init_min_baseline_m = 0.12;   ///< navdata motion between the two views, metres
-  double init_min_parallax_px = 12.0;  ///< median feature displacement between them, pixels
+  double init_min_baseline_m = 0.25;   ///< navdata motion between the two views, metres
+  double init_min_parallax_px = 20.0;  ///< median feature displacement between them, pixels
   int init_min_points = 60;            ///< triangulated points needed
   double init_max_wait_s = 2.5;        ///< a reference view older than this is replaced
 
@@ -80,6 +80,7 @@ struct SlamParams {
   int ba_window = 6;                  ///< local bundle adjustment over the last N keyframes
   int ba_iterations = 8;              ///< Ceres iterations per local BA
   double ba_huber_px = 1.5;           ///< robust loss scale (Huber), pixels
+  int ba_min_fixed_poses = 2;         ///< gauge: at least this many fixed poses (2 also fixes the scale)
   double cull_error_px = 4.0;         ///< observations worse than this after BA are removed
   double kf_redundant_ratio = 0.9;    ///< keyframe culled if this share of its points ...
   int kf_redundant_observers = 3;     ///< ... is seen by at least this many other keyframes
