@@ -1,0 +1,54 @@
+// One seed of `alight eval emulator`, end to end on loopback: the in-process landing and the
+// same flight through the AR.Drone protocol (emulator + driver + mission, in real time, ~30 s).
+// Labelled "realtime" in CTest (`ctest -LE realtime` leaves it out).
+#include "alight/ardrone_sim/eval_emulator.h"
+
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <random>
+
+namespace alight::ardrone {
+namespace {
+
+TEST(EvalEmulatorRealTime, OneSeedLandsOnThePadInProcessAndThroughTheProtocol) {
+  // GIVEN the paper set-up in the room, seed 1, a clean link (no loss, no extra latency) on a
+  // port range of its own (other tests may run beside this one).
+  auto world = load_sim_world("room", true);
+  ASSERT_TRUE(world.ok()) << world.error();
+  const SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, 1);
+  EvalEmulatorParams p;
+  p.runs = 1;
+  p.seed = 1;
+  p.envelope = Envelope::kPaper;
+  std::mt19937 rng(static_cast<unsigned>(::getpid()) ^
+                   static_cast<unsigned>(std::chrono::steady_clock::now().time_since_epoch().count()));
+  p.link.port_base = 30000 + 10 * std::uniform_int_distribution<int>(0, 2000)(rng);
+  ASSERT_EQ(p.validate(), "");
+
+  // WHEN both paths fly it
+  const EvalEmulatorSummary s = eval_emulator(base, p);
+
+  // THEN both land on the pad, and the emulator flight really went through the protocol.
+  ASSERT_EQ(s.per_run.size(), 1u);
+  const EvalEmulatorRun& run = s.per_run[0];
+  ASSERT_EQ(run.emulator_error, "");
+  const SimLandingResult& a = run.in_process.result;
+  const EmulatorLandingResult& b = run.emulator;
+  EXPECT_TRUE(a.on_pad) << "in process: error " << a.final_error_m << " m, " << a.abort_reason;
+  EXPECT_TRUE(b.on_pad) << "emulator: touchdown error " << b.touchdown_error_m << " m, "
+                        << b.abort_reason << ", fell behind real time by " << b.max_lag_ms << " ms";
+  EXPECT_FALSE(b.aborted) << b.abort_reason;
+  EXPECT_FALSE(b.emergency);
+  EXPECT_LT(b.landing_error_m, world->scene->pad->radius_m);
+  EXPECT_GE(b.landing_error_m, 0.0);
+  EXPECT_GT(b.navdata_accepted, 100u);
+  EXPECT_GT(b.frames_delivered, 30u);
+  EXPECT_EQ(b.navdata_dropped, 0u);
+  EXPECT_EQ(s.emulator.success_rate, b.on_pad ? 1.0 : 0.0);
+  EXPECT_EQ(s.in_process.success_rate, a.on_pad ? 1.0 : 0.0);
+}
+
+}  // namespace
+}  // namespace alight::ardrone
