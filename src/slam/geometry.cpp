@@ -123,7 +123,7 @@ Eigen::Isometry3d exp_se3(const Eigen::Matrix<double, 6, 1>& xi) {
 
 PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std::vector<Eigen::Vector3d>& p_map,
                              const std::vector<Eigen::Vector2d>& xn, double f_px, double huber_px,
-                             double inlier_px, int iterations) {
+                             double inlier_px, int iterations, const std::optional<RotationPrior>& rotation_prior) {
   PoseRefineResult out;
   Eigen::Isometry3d T = T_cam_map_guess;
   const double k = huber_px / f_px;  // Huber threshold in normalised units
@@ -148,6 +148,15 @@ PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std
       H += w * J.transpose() * J;
       g += w * J.transpose() * e;
     }
+    if (rotation_prior) {
+      // Residual log(R R_prior^T) / std; for a left perturbation its Jacobian is ~I.
+      const Eigen::AngleAxisd aa(T.linear() * rotation_prior->R_cam_map.transpose());
+      const Eigen::Vector3d r = aa.angle() * aa.axis();
+      // In the normalised-coordinate units of the image terms (1 / f per pixel).
+      const double w = 1.0 / (rotation_prior->std_rad * rotation_prior->std_rad) / (f_px * f_px);
+      H.topLeftCorner<3, 3>() += w * Eigen::Matrix3d::Identity();
+      g.head<3>() += w * r;
+    }
     const Eigen::Matrix<double, 6, 1> dx = H.ldlt().solve(-g);
     if (!dx.allFinite()) break;
     T = exp_se3(dx) * T;
@@ -170,13 +179,14 @@ PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std
 
 std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_map, const std::vector<Eigen::Vector2d>& xn,
                                           double f_px, double ransac_px, double huber_px, double inlier_px,
-                                          const std::optional<Eigen::Isometry3d>& guess, int min_inliers) {
+                                          const std::optional<Eigen::Isometry3d>& guess, int min_inliers,
+                                          const std::optional<RotationPrior>& rotation_prior) {
   const int n = static_cast<int>(p_map.size());
   if (n < std::max(6, min_inliers)) return std::nullopt;
   // Fast path: the motion prediction is good enough when most points agree with it.
   std::optional<PoseRefineResult> from_guess;
   if (guess) {
-    PoseRefineResult r = refine_pose(*guess, p_map, xn, f_px, huber_px, inlier_px);
+    PoseRefineResult r = refine_pose(*guess, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior);
     if (r.inliers >= min_inliers && r.inliers >= 0.95 * n) return r;
     if (r.inliers >= min_inliers) from_guess = r;
   }
@@ -200,9 +210,11 @@ std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = R;
   T.translation() = t;
-  PoseRefineResult r = refine_pose(T, p_map, xn, f_px, huber_px, inlier_px);
-  // Keep the guess's solution when RANSAC's is not clearly better (continuity of the track).
-  if (from_guess && from_guess->inliers >= r.inliers) return from_guess;
+  PoseRefineResult r = refine_pose(T, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior);
+  // Keep the guess's solution unless RANSAC's is clearly better: with distant points a small
+  // translation across the view and a rotation explain the image almost equally well, and
+  // switching between such solutions makes the track jump (continuity first).
+  if (from_guess && from_guess->inliers >= 0.9 * r.inliers) return from_guess;
   return r;
 }
 

@@ -57,14 +57,24 @@ struct PoseRefineResult {
 
 /// Motion-only refinement: Gauss-Newton over the 6-dof pose with Huber weights (pixels), then
 /// inliers by a threshold.
+/// Optional prior on the camera's rotation (e.g. from the navdata attitude), std in radians
+/// per axis: it resolves the near-ambiguity of a small translation across the view and a
+/// rotation when the points are distant.
+struct RotationPrior {
+  Eigen::Matrix3d R_cam_map = Eigen::Matrix3d::Identity();
+  double std_rad = 0.005;
+};
+
 PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std::vector<Eigen::Vector3d>& p_map,
                              const std::vector<Eigen::Vector2d>& xn, double f_px, double huber_px,
-                             double inlier_px, int iterations = 8);
+                             double inlier_px, int iterations = 8,
+                             const std::optional<RotationPrior>& rotation_prior = std::nullopt);
 
 /// Robust PnP: RANSAC (OpenCV) then refine_pose. nullopt when RANSAC finds no model.
 std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_map, const std::vector<Eigen::Vector2d>& xn,
                                           double f_px, double ransac_px, double huber_px, double inlier_px,
-                                          const std::optional<Eigen::Isometry3d>& guess, int min_inliers);
+                                          const std::optional<Eigen::Isometry3d>& guess, int min_inliers,
+                                          const std::optional<RotationPrior>& rotation_prior = std::nullopt);
 
 Eigen::Isometry3d exp_se3(const Eigen::Matrix<double, 6, 1>& xi);  ///< [rotation; translation]
 

@@ -147,6 +147,7 @@ struct MonocularSlam::Impl {
   Eigen::Isometry3d T_cam_map_prev = Eigen::Isometry3d::Identity();
   bool have_velocity = false;
   int frame_index = 0;
+  TimeNs prev_frame_t_ns = 0;
   Eigen::Matrix3d R_odom_map = Eigen::Matrix3d::Identity();
   Eigen::Vector3d t_odom_map = Eigen::Vector3d::Zero();
 
@@ -828,6 +829,25 @@ struct MonocularSlam::Impl {
     SlamOutput out;
     out.t_capture_ns = frame.t_capture_ns;
     ++stats.frames;
+    if (frame.camera != CameraId::kFront || frame.image.cols != cam.width || frame.image.rows != cam.height ||
+        frame.image.depth() != CV_8U) {
+      // Not a forward-camera frame of this calibration (e.g. the bottom camera streaming): no
+      // tracking; the track is broken and relocalises when forward frames return.
+      tracks.clear();
+      prev_pyramid.clear();
+      if (initialized) {
+        quality = TrackingQuality::kLost;
+        ++stats.lost_frames;
+        break_scale_chain();
+      }
+      ref.reset();
+      out.quality = quality;
+      out.T_odom_body = prior_or_odometry(frame.t_capture_ns, prior);
+      out.scale_m_per_unit = current_scale();
+      out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
+      out.tracking_ms = ms_since(t0);
+      return out;
+    }
     const cv::Mat grey = to_grey(frame.image);
     std::vector<cv::Mat> pyr;
     build_pyramid(grey, pyr);
@@ -852,6 +872,7 @@ struct MonocularSlam::Impl {
     }
     prev_pyramid = std::move(pyr);
     prev_grey = grey;
+    prev_frame_t_ns = frame.t_capture_ns;
     ++frame_index;
     if (job && frame_index >= job_merge_frame) finish_job(true);
 
@@ -882,7 +903,7 @@ struct MonocularSlam::Impl {
       if (pc.z() <= 1e-3) continue;
       const Eigen::Vector2d uv = cam.project(pc);
       const cv::Point2f q(static_cast<float>(uv.x()), static_cast<float>(uv.y()));
-      if (inside(q, 0) && cv::norm(q - tracks[i].px) < 40.0) guess[i] = q;
+      if (p.klt_predict && inside(q, 0) && cv::norm(q - tracks[i].px) < 40.0) guess[i] = q;
     }
     if (quality != TrackingQuality::kLost) klt(pyr, guess);
 
@@ -899,8 +920,22 @@ struct MonocularSlam::Impl {
         X.push_back(tracks[i].xn);
         idx.push_back(static_cast<int>(i));
       }
+      // The rotation since the previous frame from the navdata attitude (gyro-stabilised, good to
+      // a few tenths of a degree between frames).
+      std::optional<RotationPrior> rot_prior;
+      const auto odo_now = odometry.at(t_ns), odo_prev = odometry.at(prev_frame_t_ns);
+      if (p.rotation_prior_std_deg > 0 && odo_now && odo_prev && prev_frame_t_ns > 0) {
+        const Eigen::Matrix3d R_bc = mount.T_body_cam.linear();
+        const Eigen::Matrix3d R_c1_c0 = (rotation_from_rpy(odo_now->attitude_rad) * R_bc).transpose() *
+                                        (rotation_from_rpy(odo_prev->attitude_rad) * R_bc);
+        rot_prior = RotationPrior{R_c1_c0 * T_cam_map.linear(), deg2rad(p.rotation_prior_std_deg)};
+      }
       auto r = solve_pnp(P, X, f_px, p.ransac_threshold_px, p.huber_px, p.inlier_threshold_px, T_cam_map,
-                         p.min_inliers);
+                         p.min_inliers, rot_prior);
+      if (p.debug_log && r) {
+        const Eigen::Vector3d c0 = T_cam_map.inverse().translation(), c1 = r->T_cam_map.inverse().translation();
+        std::fprintf(stderr, "dbg pnp n=%zu inl=%d rmse=%.2f moved %.4f units\n", P.size(), r->inliers, r->rmse_px, (c1 - c0).norm());
+      }
       if (r && r->inliers >= p.min_inliers) {
         ok = true;
         inliers = r->inliers;

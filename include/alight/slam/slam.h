@@ -51,11 +51,14 @@ struct SlamParams {
   int klt_levels = 3;                ///< KLT pyramid levels above the base
   double klt_max_error = 30.0;       ///< KLT per-feature error limit (mean abs grey difference)
   int border_px = 8;                 ///< features closer to the image border are dropped
+  bool klt_predict = false;          ///< start KLT of map points at their predicted projection
 
   // Pose.
   double ransac_threshold_px = 2.0;  ///< PnP RANSAC inlier threshold (undistorted pixels)
   double huber_px = 1.5;             ///< motion-only refinement Huber threshold (pixels)
   double inlier_threshold_px = 2.5;  ///< inlier after refinement (pixels)
+  /// Prior on the frame-to-frame rotation from the navdata attitude (std, degrees; 0: off).
+  double rotation_prior_std_deg = 0.3;
   int min_inliers = 20;              ///< fewer PnP inliers: the frame is lost
   double good_ratio = 0.3;           ///< inliers / expected >= this: good (tum_ardrone)
   double weak_ratio = 0.15;          ///< >= this: weak, else lost (tum_ardrone)
@@ -144,7 +147,8 @@ class MonocularSlam {
   /// scale estimator and the motion hint for initialisation.
   void add_navdata(const NavdataMessage& m);
 
-  /// One forward-camera frame (raw, distorted, grey or BGR), in capture order.
+  /// One forward-camera frame (raw, distorted, grey or BGR, the calibration's size), in capture
+  /// order. Any other frame (bottom camera, wrong size) counts as lost and breaks the track.
   /// prior_T_odom_body: the estimator's body pose at the frame's capture time, if known. It
   /// anchors the map to odom at initialisation and is a hint for relocalisation; the SLAM pose
   /// is its own. Without it, the SLAM's navdata dead reckoning stands in.
