@@ -17,7 +17,7 @@ struct EvalEmulatorArgs {
   std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   double loss = 0.0, latency_ms = 0.0;
   int port_base = 20000;
-  bool json = false, verbose = false, sequential = false;
+  bool json = false, verbose = false, concurrent = false;
 };
 
 std::string cm_or_dash(double m) { return m >= 0 ? fmt::format("{:5.1f} cm", 100.0 * m) : "    -   "; }
@@ -53,7 +53,7 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
   p.link.port_base = a.port_base;
   p.link.navdata_loss = a.loss;
   p.link.latency_ms = a.latency_ms;
-  p.concurrent_in_process = !a.sequential;
+  p.concurrent_in_process = a.concurrent;
   if (auto e = p.validate(); !e.empty()) return fail(e);
   auto world = load_sim_world(a.scene.empty() ? default_scene(*env) : a.scene, true);
   if (!world) return fail(world.error());
@@ -62,7 +62,7 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
   // The progress line (stderr): the emulator flight under way and how far the in-process ones are.
   int in_process_done = 0, emulator_done = 0, emulator_on_pad = 0, emulator_index = 0;
   std::string emulator_state = "connecting";
-  double flight_t0_s = -1, state_t_s = 0;
+  double state_t_s = 0;
   const auto redraw = [&] {
     std::fprintf(stderr, "\r\033[K[emulator %d/%d, seed %llu] %-16s %5.1f s | emulator on pad %d/%d | in process %d/%d",
                  emulator_index + 1, a.runs, static_cast<unsigned long long>(a.seed + static_cast<std::uint64_t>(emulator_index)),
@@ -79,10 +79,8 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
     redraw();
   };
   progress.emulator_transition = [&](int i, const MissionTransition& tr) {
-    if (i != emulator_index) flight_t0_s = -1;
     emulator_index = i;
-    if (flight_t0_s < 0) flight_t0_s = ns_to_s(tr.t_ns);
-    state_t_s = ns_to_s(tr.t_ns) - flight_t0_s;
+    state_t_s = ns_to_s(tr.t_ns);  // the driver's clock: seconds since it connected
     emulator_state = to_string(tr.to);
     if (a.verbose)
       std::fprintf(stderr, "\r\033[K  emulator seed %llu [%6.2f s] %16s -> %-16s %s\n",
@@ -111,7 +109,6 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
     emulator_index = std::min(i + 1, a.runs - 1);
     emulator_state = i + 1 < a.runs ? "connecting" : "done";
     state_t_s = 0;
-    flight_t0_s = -1;
     redraw();
   };
   redraw();
@@ -141,6 +138,7 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
     }
     nlohmann::json emu = path_json(s.emulator, emu_aborts);
     emu["failed_to_run"] = s.emulator.failed_to_run;
+    emu["behind_real_time"] = s.emulator_behind_real_time;
     nlohmann::json j = {{"runs", s.runs},
                         {"envelope", to_string(*env)},
                         {"loss", a.loss},
@@ -159,14 +157,21 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
              "extra latency {:.0f} ms; {:.0f} s\n",
              s.runs, a.seed, a.seed + static_cast<std::uint64_t>(s.runs) - 1, to_string(*env), 100.0 * a.loss, a.latency_ms,
              s.wall_s);
-  fmt::print("  seed  start (distance, bearing, altitude)  {:<30} {:<30} {}\n", "in process", "emulator (AR.Drone protocol)",
-             "difference");
+  fmt::print("  seed  start (distance, bearing, altitude)  {:<30} {:<30} {:<10} {}\n", "in process",
+             "emulator (AR.Drone protocol)", "difference", "emulator behind real time");
   for (const auto& run : s.per_run) {
     const auto& d = run.in_process;
     const bool both = d.result.on_pad && run.emulator.on_pad;
-    fmt::print("  {:4}  {:4.2f} m {:+5.1f} deg {:4.2f} m           {:<30} {:<30} {}\n", d.seed, d.start_distance_m,
-               d.start_bearing_deg, d.start_altitude_m, in_process_cell(d.result), emulator_cell(run),
-               both ? fmt::format("{:+5.1f} cm", 100.0 * (run.emulator.landing_error_m - d.result.landing_error_m)) : "-");
+    const std::string diff =
+        both ? fmt::format("{:+5.1f} cm", 100.0 * (run.emulator.landing_error_m - d.result.landing_error_m)) : "-";
+    const std::string lag =
+        run.emulator_error.empty()
+            ? fmt::format("up to {:.0f} ms{}", run.emulator.max_lag_ms,
+                          run.emulator.max_lag_ms > p.real_time_lag_limit_ms ? " (NOT REAL TIME)" : "")
+            : "-";
+    fmt::print("  {:4}  {:4.2f} m {:+5.1f} deg {:4.2f} m           {:<30} {:<30} {:<10} {}\n", d.seed,
+               d.start_distance_m, d.start_bearing_deg, d.start_altitude_m, in_process_cell(d.result),
+               emulator_cell(run), diff, lag);
   }
   const auto line = [](const char* what, const std::string& x, const std::string& y) {
     fmt::print("  {:<24} {:<28} {}\n", what, x, y);
@@ -184,6 +189,13 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
   line("off the pad, unreported", std::to_string(s.in_process.off_pad_unreported),
        std::to_string(s.emulator.off_pad_unreported));
   if (s.emulator.failed_to_run > 0) line("emulator not run", "", std::to_string(s.emulator.failed_to_run));
+  line("behind real time", "-",
+       fmt::format("{} (simulation more than {:.0f} ms behind the clock)", s.emulator_behind_real_time,
+                   p.real_time_lag_limit_ms));
+  if (s.emulator_behind_real_time > 0)
+    fmt::print("  note: {} emulator flight(s) fell behind real time (the machine was overloaded: rendering, x264 and the "
+               "mission share its cores); rerun on a quieter machine\n",
+               s.emulator_behind_real_time);
   if (s.both_on_pad > 0)
     fmt::print("  mean difference (emulator - in process): {:+.1f} cm over the {} seeds both landed on the pad\n",
                100.0 * s.error_difference_mean_m, s.both_on_pad);
@@ -211,8 +223,9 @@ const CommandRegistrar kRegistrar{"31-eval-emulator", [](CLI::App& app, std::fun
   cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--port-base", a->port_base, "loopback ports of run i: base + 10 i (+4 navdata, +5 video, +6 AT)")
       ->capture_default_str();
-  cmd->add_flag("--sequential", a->sequential,
-                "fly the in-process flights first instead of beside the emulator (leaves the CPU to real time)");
+  cmd->add_flag("--concurrent", a->concurrent,
+                "fly the in-process flights beside the emulator flights (faster; on 2 cores the emulator may fall "
+                "behind real time)");
   cmd->add_flag("--json", a->json, "print the figures as one JSON object");
   cmd->add_flag("--runs-verbose", a->verbose, "print every flight's result, the emulator flights' transitions and link");
   cmd->callback([run, a] { *run = [a] { return run_eval_emulator(*a); }; });

@@ -103,6 +103,7 @@ std::string EmulatorFlightParams::validate() const {
 
 std::string EvalEmulatorParams::validate() const {
   if (runs < 1) return "runs must be at least 1";
+  if (!(real_time_lag_limit_ms > 0.0)) return "real-time lag limit must be positive";
   if (link.port_base + 10 * (runs - 1) + 10 * (link.port_attempts - 1) > 65535 - 6)
     return fmt::format("port base {} + 10 per run and attempt runs past port 65529", link.port_base);
   return link.validate();
@@ -289,6 +290,7 @@ EvalEmulatorSummary eval_emulator(const SimLandingConfig& base, const EvalEmulat
       continue;
     }
     b_on_pad.push_back(b.on_pad);
+    if (b.max_lag_ms > params.real_time_lag_limit_ms) ++sum.emulator_behind_real_time;
     if (b.on_pad) b_errors.push_back(b.landing_error_m);
     if (b.aborted) ++b_aborted;
     if (b.touched_down_off_pad && !b.aborted) ++b_unreported;

@@ -79,9 +79,14 @@ struct EvalEmulatorParams {
   std::uint64_t seed = 1;  ///< run i uses seed + i
   Envelope envelope = Envelope::kPaper;
   EmulatorFlightParams link;  ///< run i uses port base link.port_base + 10 * i (then further)
-  /// Fly the in-process flights on a second thread while the emulator flies (else all of them
-  /// before the first emulator flight, which leaves the machine to the real-time flights).
-  bool concurrent_in_process = true;
+  /// Fly the in-process flights on a second thread while the emulator flies (faster), or all of
+  /// them before the first emulator flight (the default: on 2 cores the in-process flights made
+  /// the emulator fall behind real time by up to 2 s).
+  bool concurrent_in_process = false;
+  /// An emulator flight whose simulation fell behind real time by more than this is counted as
+  /// "behind real time": the machine could not render, encode and fly at once (its result says
+  /// more about the machine's load than about the protocol), ms.
+  double real_time_lag_limit_ms = 100.0;
   std::string validate() const;
 };
 
@@ -106,6 +111,7 @@ struct EvalEmulatorSummary {
   /// Mean of (emulator - in-process) landing error over the seeds where both landed on the pad.
   double error_difference_mean_m = 0;
   int both_on_pad = 0;
+  int emulator_behind_real_time = 0;  ///< emulator flights with max_lag_ms over the limit
   double wall_s = 0;
   std::vector<EvalEmulatorRun> per_run;  ///< in seed order
 };
