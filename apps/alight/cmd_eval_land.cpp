@@ -16,7 +16,7 @@ struct EvalLandArgs {
   std::uint64_t seed = 1;
   std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   int threads = 2;
-  bool json = false, ground = false, verbose = false;
+  bool json = false, ground = false, verbose = false, no_slam = false, no_baseline = false;
 };
 
 int run_eval_land(const EvalLandArgs& a) {
@@ -25,13 +25,15 @@ int run_eval_land(const EvalLandArgs& a) {
   if (a.runs < 1) return fail("--runs must be at least 1");
   auto world = load_sim_world(a.scene.empty() ? default_scene(*env) : a.scene, true);
   if (!world) return fail(world.error());
-  const SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
+  SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
+  base.runner.use_slam = !a.no_slam;
   EvalLandParams p;
   p.runs = a.runs;
   p.seed = a.seed;
   p.envelope = *env;
   p.threads = a.threads;
   p.start_on_ground = a.ground;
+  p.navdata_baseline = !a.no_baseline;
   int ok = 0, bad = 0;
   const auto progress = [&](int done, int total, const EvalRun& run) {
     (run.result.on_pad ? ok : bad)++;
@@ -44,6 +46,10 @@ int run_eval_land(const EvalLandArgs& a) {
                    static_cast<unsigned long long>(run.seed), run.result.on_pad ? "on pad" : "NOT on pad",
                    run.result.final_error_m, run.result.approach_error_m, run.result.duration_s,
                    run.result.abort_reason.c_str());
+      if (run.navdata_only)
+        std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m %s\n",
+                     run.navdata_only->on_pad ? "on pad" : "NOT on pad", run.navdata_only->final_error_m,
+                     run.navdata_only->approach_error_m, run.navdata_only->abort_reason.c_str());
     }
     if (done == total) std::fprintf(stderr, "\n");
   };
@@ -59,6 +65,16 @@ int run_eval_land(const EvalLandArgs& a) {
                         {"landing_error_std_m", round_to(s.landing_error_std_m, 4)},
                         {"landing_error_p95_m", round_to(s.landing_error_p95_m, 4)},
                         {"approach_error_mean_m", round_to(s.approach_error_mean_m, 4)},
+                        {"approach_error_navdata_only_mean_m",
+                         s.approach_error_navdata_only_mean_m >= 0 ? nlohmann::json(round_to(s.approach_error_navdata_only_mean_m, 4))
+                                                                   : nlohmann::json(nullptr)},
+                        {"success_rate_navdata_only",
+                         s.success_rate_navdata_only >= 0 ? nlohmann::json(round_to(s.success_rate_navdata_only, 4))
+                                                          : nlohmann::json(nullptr)},
+                        {"slam", !a.no_slam},
+                        {"slam_fused_share", round_to(s.slam_fused_share, 4)},
+                        {"slam_lost_share", round_to(s.slam_lost_share, 4)},
+                        {"slam_max_ms", round_to(s.slam_max_ms, 2)},
                         {"time_to_land_mean_s", round_to(s.time_to_land_mean_s, 2)},
                         {"aborts", aborts},
                         {"off_pad_unreported", s.off_pad_unreported},
@@ -76,6 +92,12 @@ int run_eval_land(const EvalLandArgs& a) {
                100 * s.landing_error_max_m);
     fmt::print("  approach error         mean {:.1f} cm (end of the approach, before centring)\n",
                100 * s.approach_error_mean_m);
+    if (s.approach_error_navdata_only_mean_m >= 0)
+      fmt::print("  without SLAM           approach error mean {:.1f} cm, landed on the pad {:.1f} % (same seeds)\n",
+                 100 * s.approach_error_navdata_only_mean_m, 100 * s.success_rate_navdata_only);
+    if (!a.no_slam)
+      fmt::print("  SLAM                   {:.1f} % of forward frames fused, {:.1f} % lost, slowest frame {:.1f} ms\n",
+                 100 * s.slam_fused_share, 100 * s.slam_lost_share, s.slam_max_ms);
     fmt::print("  time to land           mean {:.1f} s\n", s.time_to_land_mean_s);
     fmt::print("  control loop           slowest cycle {:.1f} ms, {} cycles over 30 ms\n", s.max_cycle_ms,
                s.cycles_over_deadline);
@@ -97,6 +119,8 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
   cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str();
   cmd->add_flag("--ground", a->ground, "start on the ground and take off (slower)");
+  cmd->add_flag("--no-slam", a->no_slam, "fly without the monocular SLAM (navdata and pad sightings only)");
+  cmd->add_flag("--no-baseline", a->no_baseline, "do not fly every seed a second time without the SLAM");
   cmd->add_flag("--json", a->json, "print the figures as one JSON object");
   cmd->add_flag("--runs-verbose", a->verbose, "print every flight's result");
   cmd->callback([run, a] { *run = [a] { return run_eval_land(*a); }; });

@@ -10,6 +10,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "alight/report/plot.h"
+#include "alight/sim/recording.h"
 #include "alight/scenario/eval_land.h"
 #include "alight/scenario/sim_landing.h"
 #include "cli_util.h"
@@ -22,10 +23,10 @@ namespace {
 namespace fs = std::filesystem;
 
 struct LandArgs {
-  std::string drone = "sim", scene, start, report = "alight-report", envelope;
+  std::string drone = "sim", scene, start, report = "alight-report", envelope, record;
   std::uint64_t seed = 1;
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
-  bool search = false, json = false, no_report = false, quiet = false;
+  bool search = false, json = false, no_report = false, quiet = false, no_slam = false;
 };
 
 struct ReportWriter {
@@ -100,7 +101,7 @@ struct ReportWriter {
 
 int run_land(const LandArgs& a) {
   if (a.drone != "sim") {
-    if (a.drone.rfind("ardrone://", 0) == 0) return run_land_ardrone({a.drone, a.json, a.quiet});
+    if (a.drone.rfind("ardrone://", 0) == 0) return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
   }
   std::optional<Envelope> envelope;
@@ -129,6 +130,7 @@ int run_land(const LandArgs& a) {
     cfg.runner.mission.settle_altitude_m = a.altitude;
   }
   cfg.runner.mission.search = a.search;
+  cfg.runner.use_slam = !a.no_slam;
 
   ReportWriter report;
   const bool write_report = !a.no_report;
@@ -149,9 +151,25 @@ int run_land(const LandArgs& a) {
     if (!a.quiet) fmt::print(live, "{}\n", line);
     if (transitions_file) transitions_file << line << "\n";
   };
+  std::unique_ptr<RecordingWriter> recording;
+  Status recording_status = Ok{};
+  if (!a.record.empty()) {
+    auto w = RecordingWriter::open(a.record);
+    if (!w) return fail(w.error());
+    recording = std::move(*w);
+    obs.on_inputs = [&](const DroneInputs& in) {
+      for (const auto& m : in.navdata) recording->navdata(m);
+      for (const auto& f : in.frames)
+        if (auto st = recording->frame(f); !st && recording_status) recording_status = st;
+    };
+  }
   obs.on_cycle = [&](const TruthCycle& c) {
     if (t0 < 0) t0 = ns_to_s(c.t_ns);
     if (write_report) report.cycle(c, t0);
+    if (recording) {
+      recording->truth(c.t_ns, c.truth);
+      recording->command(c.t_ns, c.cycle.command);
+    }
   };
   if (write_report) obs.on_frame = [&](const FrameRecord& f, const Simulator&) { report.frame(f); };
 
@@ -195,8 +213,11 @@ int run_land(const LandArgs& a) {
                                             100.0 * r.approach_error_m, r.outcome.travel_distance_m);
     fmt::print("control loop: {} cycles, slowest {:.1f} ms, {} over the 30 ms deadline\n", r.outcome.cycles,
                r.outcome.max_cycle_ms, r.outcome.cycles_over_deadline);
+    print_slam_summary(r.outcome);
+    if (recording) fmt::print("recording: {}\n", fs::absolute(recording->dir()).string());
     if (write_report) fmt::print("report: {}\n", report_dir);
   }
+  if (!recording_status) return fail("--record: " + recording_status.error());
   return r.landed && r.on_pad ? 0 : (r.aborted ? 2 : 3);
 }
 
@@ -211,6 +232,8 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   cmd->add_option("--envelope", a->envelope,
                   "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
   cmd->add_flag("--search", a->search, "turn in place when the pad is not in view at the start");
+  cmd->add_option("--record", a->record, "simulator: record the flight (navdata, frames, truth, commands) for `alight slam --recording`");
+  cmd->add_flag("--no-slam", a->no_slam, "fly without the monocular SLAM (navdata and pad sightings only)");
   cmd->add_flag("--json", a->json, "print the result as one JSON object");
   cmd->add_option("--report", a->report, "report folder (trajectory plot, key frames, flight log)")->capture_default_str();
   cmd->add_flag("--no-report", a->no_report, "do not write a report folder");

@@ -75,6 +75,15 @@ double estimated_bottom_camera_error(const EkfEstimate& e, const ArdroneMountPar
 
 }  // namespace
 
+void print_slam_summary(const RunOutcome& out) {
+  if (out.slam_frames == 0) return;
+  const auto& st = out.slam_stats;
+  fmt::print("SLAM: {} forward frames, {} fused ({:.0f} %), {} lost, {} keyframes, {} map points, "
+             "{} relocalisations, slowest frame {:.1f} ms\n",
+             out.slam_frames, out.slam_fused, 100.0 * out.slam_fused / out.slam_frames, out.slam_lost,
+             st.keyframes, st.map_points, st.relocalisations, out.slam_max_ms);
+}
+
 int run_land_ardrone(const LandArdroneArgs& a) {
   auto address = ardrone::parse_drone_url(a.url);
   if (!address) return fail("--drone " + address.error());
@@ -96,6 +105,7 @@ int run_land_ardrone(const LandArdroneArgs& a) {
   std::signal(SIGINT, on_sigint);
   InterruptibleDrone drone(driver);
   RunnerParams rp;  // the pad is the shipped design (r = 0.135 m), as in the simulator
+  rp.use_slam = a.slam;
   MissionRunner runner(drone, *front, *bottom, rp);
   double t0 = -1;
   runner.on_transition = [&](const MissionTransition& tr) {
@@ -161,6 +171,7 @@ int run_land_ardrone(const LandArdroneArgs& a) {
         "control loop: {} cycles, slowest {:.1f} ms, {} over the 30 ms deadline; {} frames, {} "
         "with the pad\n",
         out.cycles, out.max_cycle_ms, out.cycles_over_deadline, out.frames, out.frames_with_pad);
+    print_slam_summary(out);
     fmt::print(
         "link: {} navdata accepted ({} duplicate, {} stale, {} bad checksum, {} foreign), delay "
         "{:.1f} ms; "

@@ -4,12 +4,18 @@
 
 #include <string>
 
+#include "alight/mission/runner.h"
+
 namespace alight::cli {
 
 struct LandArdroneArgs {
   std::string url;  ///< ardrone://HOST[:PORTBASE]
   bool json = false, quiet = false;
+  bool slam = true;  ///< fuse the monocular SLAM on the forward camera
 };
+
+/// One line on the SLAM of a finished flight (nothing when it was off).
+void print_slam_summary(const RunOutcome& out);
 
 /// Returns the process exit code: 0 landed, 2 aborted, 3 landed but not (believed) on the pad,
 /// 1 unusable input or drone not reachable.

@@ -11,7 +11,11 @@ MissionRunner::MissionRunner(Drone& drone, const CameraInfo& front, const Camera
       ekf_(params_.ekf),
       mission_(params_.mission),
       front_(front, CameraId::kFront, params_.detector),
-      bottom_(bottom, CameraId::kBottom, params_.detector) {}
+      bottom_(bottom, CameraId::kBottom, params_.detector) {
+  if (params_.use_slam)
+    slam_ = std::make_unique<slam::MonocularSlam>(front, ardrone_mount(CameraId::kFront, params_.mission.mount),
+                                                  params_.slam);
+}
 
 EulerRpy MissionRunner::attitude_at(TimeNs t) const {
   EulerRpy best;
@@ -24,6 +28,22 @@ EulerRpy MissionRunner::attitude_at(TimeNs t) const {
     }
   }
   return best;
+}
+
+void MissionRunner::track_slam(const VideoFrame& f, RunOutcome& out) {
+  // The estimator's body pose at the frame's capture time anchors the map at its initialisation.
+  const EkfEstimate at_capture = ekf_.estimate(f.t_capture_ns);
+  Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
+  prior.linear() = rotation_from_rpy(at_capture.attitude_rad);
+  prior.translation() = at_capture.p_world_m;
+  const slam::SlamOutput so = slam_->track(f, prior);
+  ++out.slam_frames;
+  out.slam_max_ms = std::max(out.slam_max_ms, so.tracking_ms);
+  if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
+  const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
+  if (!tracking || !so.metric) return;  // lost or no scale yet: the filter runs on navdata alone
+  ekf_.add_visual_position(f.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
+  ++out.slam_fused;
 }
 
 RunOutcome MissionRunner::run() {
@@ -46,6 +66,10 @@ RunOutcome MissionRunner::run() {
     DroneInputs in = drone_.spin(period);
     const auto t_wall0 = Clock::now();
     double callback_ms = 0.0;
+    if (on_inputs) {  // observers do not count toward the control deadline
+      on_inputs(in);
+      callback_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_wall0).count();
+    }
     const TimeNs now = drone_.now_ns();
     link_lost |= in.link_lost;
     for (const auto& m : in.navdata) {
@@ -54,6 +78,7 @@ RunOutcome MissionRunner::run() {
       battery = m.battery_percent;
       navdata_seen = true;
       attitude_history_.emplace_back(m.t_capture_ns, m.attitude_rad);
+      if (slam_) slam_->add_navdata(m);
     }
     while (attitude_history_.size() > 200) attitude_history_.pop_front();
 
@@ -63,6 +88,7 @@ RunOutcome MissionRunner::run() {
       ++out.frames;
       streaming = f.camera;
       last_frame_capture = f.t_capture_ns;
+      if (slam_ && f.camera == CameraId::kFront && ekf_.initialized()) track_slam(f, out);
       PadDetector& det = f.camera == CameraId::kFront ? front_ : bottom_;
       DetectContext ctx;
       ctx.attitude = attitude_at(f.t_capture_ns);
@@ -139,6 +165,7 @@ RunOutcome MissionRunner::run() {
   out.travel_distance_m = mission_.confirmed_travel_distance_m();
   out.transitions = mission_.transitions();
   out.ekf_stats = ekf_.stats();
+  if (slam_) out.slam_stats = slam_->stats();
   (void)last_command;
   return out;
 }

@@ -96,33 +96,61 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   EvalLandSummary sum;
   sum.runs = p.runs;
   sum.per_run.resize(p.runs);
+  // Jobs: every seed with the configuration as given, then (baseline) with the SLAM off. A run is
+  // reported once both of its flights are done.
+  const bool baseline = p.navdata_baseline && base.runner.use_slam;
+  const int flights_per_run = baseline ? 2 : 1;
   std::atomic<int> next{0};
   std::mutex mu;
   int done = 0;
+  std::vector<int> flights_done(p.runs, 0);
   auto worker = [&] {
     while (true) {
-      const int i = next.fetch_add(1);
-      if (i >= p.runs) return;
-      EvalRun run;
+      const int job = next.fetch_add(1);
+      if (job >= p.runs * flights_per_run) return;
+      const int i = job / flights_per_run;
+      const bool navdata_only = job % flights_per_run == 1;
+      EvalRun desc;
       const auto tr = Clock::now();
-      const SimLandingConfig c = eval_run_config(base, p.envelope, p.seed + i, p.start_on_ground, &run);
-      run.result = fly_sim_landing(c);
-      run.wall_s = std::chrono::duration<double>(Clock::now() - tr).count();
+      SimLandingConfig c = eval_run_config(base, p.envelope, p.seed + i, p.start_on_ground, &desc);
+      if (navdata_only) c.runner.use_slam = false;
+      SimLandingResult r = fly_sim_landing(c);
+      const double wall = std::chrono::duration<double>(Clock::now() - tr).count();
       std::lock_guard<std::mutex> lock(mu);
-      sum.per_run[i] = run;
-      ++done;
-      if (progress) progress(done, p.runs, run);
+      EvalRun& run = sum.per_run[i];
+      if (navdata_only) {
+        run.navdata_only = std::move(r);
+      } else {
+        const auto kept = std::move(run.navdata_only);
+        run = desc;
+        run.result = std::move(r);
+        run.navdata_only = kept;
+      }
+      run.wall_s += wall;
+      if (++flights_done[i] == flights_per_run) {
+        ++done;
+        if (progress) progress(done, p.runs, run);
+      }
     }
   };
   std::vector<std::thread> pool;
   for (int t = 0; t < std::max(1, p.threads); ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
 
-  std::vector<double> errors, approach;
+  std::vector<double> errors, approach, approach_navdata_only;
   double time_sum = 0;
-  int success = 0;
+  int success = 0, success_navdata_only = 0;
+  long slam_frames = 0, slam_fused = 0, slam_lost = 0;
   for (const auto& r : sum.per_run) {
     const auto& res = r.result;
+    if (r.navdata_only) {
+      if (r.navdata_only->on_pad) ++success_navdata_only;
+      if (r.navdata_only->approach_error_m >= 0) approach_navdata_only.push_back(r.navdata_only->approach_error_m);
+    }
+    slam_frames += res.outcome.slam_frames;
+    slam_fused += res.outcome.slam_fused;
+    slam_lost += res.outcome.slam_lost;
+    sum.slam_max_ms = std::max(sum.slam_max_ms, res.outcome.slam_max_ms);
     if (res.on_pad) {
       ++success;
       errors.push_back(res.landing_error_m);
@@ -149,10 +177,19 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     sum.landing_error_max_m = sorted.back();
     sum.time_to_land_mean_s = time_sum / static_cast<double>(errors.size());
   }
-  if (!approach.empty()) {
+  const auto mean = [](const std::vector<double>& v) {
     double m = 0;
-    for (double e : approach) m += e;
-    sum.approach_error_mean_m = m / static_cast<double>(approach.size());
+    for (double e : v) m += e;
+    return v.empty() ? 0.0 : m / static_cast<double>(v.size());
+  };
+  sum.approach_error_mean_m = mean(approach);
+  if (baseline) {
+    sum.approach_error_navdata_only_mean_m = mean(approach_navdata_only);
+    sum.success_rate_navdata_only = p.runs > 0 ? static_cast<double>(success_navdata_only) / p.runs : 0.0;
+  }
+  if (slam_frames > 0) {
+    sum.slam_fused_share = static_cast<double>(slam_fused) / static_cast<double>(slam_frames);
+    sum.slam_lost_share = static_cast<double>(slam_lost) / static_cast<double>(slam_frames);
   }
   sum.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return sum;

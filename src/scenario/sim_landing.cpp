@@ -69,6 +69,7 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
   runner.on_cycle = [&](const CycleRecord& rec) {
     if (observer.on_cycle) observer.on_cycle({rec.t_ns, sim.truth(), rec});
   };
+  runner.on_inputs = observer.on_inputs;
   if (observer.on_frame) runner.on_frame = [&](const FrameRecord& f) { observer.on_frame(f, sim); };
 
   result.outcome = runner.run();

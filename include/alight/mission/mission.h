@@ -103,7 +103,7 @@ struct MissionParams {
   double search_timeout_s = 30.0;
   double settle_time_s = 1.5;
   double face_tolerance_deg = 4.0;
-  double approach_tolerance_m = 0.12;
+  double approach_tolerance_m = 0.05;
   double approach_speed_tolerance_mps = 0.15;
   double camera_switch_timeout_s = 2.5;
   double acquire_timeout_s = 1.5;

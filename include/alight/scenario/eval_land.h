@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -28,6 +29,9 @@ struct EvalLandParams {
   Envelope envelope = Envelope::kPaper;
   int threads = 2;
   bool start_on_ground = false;  ///< take off first (slower) instead of starting in hover
+  /// Fly every seed a second time with the SLAM off (navdata and pad sightings only), to report
+  /// what the SLAM buys in the same run. Ignored when the base configuration has no SLAM.
+  bool navdata_baseline = true;
 };
 
 /// One run's randomised set-up and result.
@@ -35,6 +39,7 @@ struct EvalRun {
   std::uint64_t seed = 0;
   double start_distance_m = 0, start_bearing_deg = 0, start_altitude_m = 0;
   SimLandingResult result;
+  std::optional<SimLandingResult> navdata_only;  ///< the same flight with the SLAM off
   double wall_s = 0;
 };
 
@@ -44,7 +49,12 @@ struct EvalLandSummary {
   double landing_error_mean_m = 0, landing_error_std_m = 0, landing_error_p95_m = 0,
          landing_error_max_m = 0;
   double approach_error_mean_m = 0;
+  /// The same flights with the SLAM off (when EvalLandParams::navdata_baseline): -1 if not flown.
+  double approach_error_navdata_only_mean_m = -1;
+  double success_rate_navdata_only = -1;
   double time_to_land_mean_s = 0;
+  /// SLAM over all flights (with it on): share of forward frames fused, lost, slowest frame.
+  double slam_fused_share = 0, slam_lost_share = 0, slam_max_ms = 0;
   int aborted = 0;
   int off_pad_unreported = 0;  ///< on the ground off the pad without having said so
   double max_cycle_ms = 0;

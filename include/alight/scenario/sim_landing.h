@@ -51,6 +51,7 @@ struct SimLandingObserver {
   std::function<void(const MissionTransition&)> on_transition;
   std::function<void(const TruthCycle&)> on_cycle;
   std::function<void(const FrameRecord&, const Simulator&)> on_frame;
+  std::function<void(const DroneInputs&)> on_inputs;  ///< the drone's raw inputs of each cycle
 };
 
 /// The simulated world the commands fly in: a scene and the shipped AR.Drone 2.0 calibrations.
