@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "alight/ardrone/driver.h"
+#include "alight/drone/link_guard.h"
 #include "alight/mission/runner.h"
 #include "cli_util.h"
 #include "command.h"
@@ -25,45 +26,7 @@ void on_sigint(int) {
   std::signal(SIGINT, SIG_DFL);  // a second Ctrl-C ends the process
 }
 
-/// Thrown out of MissionRunner::run() when the link stays lost: the mission's abort waits for
-/// the drone to report "landed", which a silent drone never does. The drone lands by itself (the
-/// driver's REF land after 2 s of silence, and the drone's own com watchdog).
-struct LinkGone {
-  std::string why;
-};
 constexpr TimeNs kGiveUpAfterLossNs = 5 * kNsPerSecond;
-
-/// Forwards to the driver; after Ctrl-C it reports the link as lost so the mission aborts and
-/// lands through its normal path. Ends the run (LinkGone) once the link has been lost for 5 s.
-class InterruptibleDrone final : public Drone {
- public:
-  explicit InterruptibleDrone(Drone& d) : d_(d) {}
-  TimeNs now_ns() const override { return d_.now_ns(); }
-  void set_command(const DroneCommand& u) override { d_.set_command(u); }
-  void takeoff() override { d_.takeoff(); }
-  void land() override { d_.land(); }
-  void emergency() override { d_.emergency(); }
-  void select_camera(CameraId id) override { d_.select_camera(id); }
-  CameraId selected_camera() const override { return d_.selected_camera(); }
-  DroneInputs spin(TimeNs dt_ns) override {
-    DroneInputs in = d_.spin(dt_ns);
-    if (in.link_lost) {
-      if (lost_since_ns_ < 0) lost_since_ns_ = d_.now_ns();
-      if (d_.now_ns() - lost_since_ns_ > kGiveUpAfterLossNs) throw LinkGone{in.link_error};
-    } else {
-      lost_since_ns_ = -1;
-    }
-    if (g_interrupted && !in.link_lost) {
-      in.link_lost = true;
-      in.link_error = "interrupted (Ctrl-C)";
-    }
-    return in;
-  }
-
- private:
-  Drone& d_;
-  TimeNs lost_since_ns_ = -1;
-};
 
 /// Horizontal distance from the bottom camera to the pad centre, as the estimator believes.
 double estimated_bottom_camera_error(const EkfEstimate& e, const ArdroneMountParams& mount) {
@@ -103,7 +66,7 @@ int run_land_ardrone(const LandArdroneArgs& a) {
 
   g_interrupted = false;
   std::signal(SIGINT, on_sigint);
-  InterruptibleDrone drone(driver);
+  LinkGuard drone(driver, kGiveUpAfterLossNs, &g_interrupted);
   RunnerParams rp;  // the pad is the shipped design (r = 0.135 m), as in the simulator
   rp.use_slam = a.slam;
   MissionRunner runner(drone, *front, *bottom, rp);

@@ -10,47 +10,13 @@
 
 #include "alight/ardrone/driver.h"
 #include "alight/ardrone_sim/emulator.h"
+#include "alight/drone/link_guard.h"
 #include "alight/sim/rendered_scene.h"
 
 namespace alight::ardrone {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-/// Thrown out of MissionRunner::run() when the link stays lost (as `alight land --drone` does):
-/// the mission's abort waits for a "landed" that a silent drone never sends.
-struct LinkGone {
-  std::string why;
-};
-
-/// Forwards to the driver; ends the run (LinkGone) once the link has been lost for too long.
-class GiveUpOnLostLink final : public Drone {
- public:
-  GiveUpOnLostLink(Drone& d, TimeNs give_up_ns) : d_(d), give_up_ns_(give_up_ns) {}
-  TimeNs now_ns() const override { return d_.now_ns(); }
-  void set_command(const DroneCommand& u) override { d_.set_command(u); }
-  void takeoff() override { d_.takeoff(); }
-  void land() override { d_.land(); }
-  void emergency() override { d_.emergency(); }
-  void select_camera(CameraId id) override { d_.select_camera(id); }
-  CameraId selected_camera() const override { return d_.selected_camera(); }
-  DroneInputs spin(TimeNs dt_ns) override {
-    DroneInputs in = d_.spin(dt_ns);
-    if (!in.link_lost) {
-      lost_since_ns_ = -1;
-    } else if (lost_since_ns_ < 0) {
-      lost_since_ns_ = d_.now_ns();
-    } else if (d_.now_ns() - lost_since_ns_ > give_up_ns_) {
-      throw LinkGone{in.link_error};
-    }
-    return in;
-  }
-
- private:
-  Drone& d_;
-  TimeNs give_up_ns_;
-  TimeNs lost_since_ns_ = -1;
-};
 
 bool airborne(FlightState s) {
   return s == FlightState::kTakingOff || s == FlightState::kFlying || s == FlightState::kHovering ||
@@ -171,7 +137,7 @@ Result<EmulatorLandingResult> fly_emulator_landing(const SimLandingConfig& confi
   r.port_base = ep.port_base;
   {
     std::unique_ptr<ArdroneDrone> driver = std::move(*connected);
-    GiveUpOnLostLink drone(*driver, s_to_ns(p.give_up_after_loss_s));
+    LinkGuard drone(*driver, s_to_ns(p.give_up_after_loss_s));
     MissionRunner runner(drone, config.front, config.bottom, config.runner);
     if (observer.on_transition) runner.on_transition = observer.on_transition;
     const TimeNs t_start_ns = driver->now_ns();
