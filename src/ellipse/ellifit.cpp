@@ -60,31 +60,53 @@ struct AxisFrame {
 std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
   const size_t n = pts.size();
   if (n < 6) return std::nullopt;
-  // Normalise for conditioning: centroid at 0, RMS distance 1.
-  double mx = 0, my = 0;
+  // Normalise for conditioning: centroid at 0, RMS distance 1 (one pass: sums of x, y, x^2 + y^2
+  // relative to the first point, which keeps the subtraction well conditioned).
+  const double x0 = pts[0].x, y0 = pts[0].y;
+  double sx = 0, sy = 0, sr = 0;
   for (const auto& p : pts) {
-    mx += p.x;
-    my += p.y;
+    const double x = p.x - x0, y = p.y - y0;
+    sx += x;
+    sy += y;
+    sr += x * x + y * y;
   }
-  mx /= double(n);
-  my /= double(n);
-  double r2 = 0;
-  for (const auto& p : pts) r2 += (p.x - mx) * (p.x - mx) + (p.y - my) * (p.y - my);
-  r2 /= double(n);
+  const double inv_n = 1.0 / double(n);
+  const double ox = sx * inv_n, oy = sy * inv_n;
+  const double r2 = sr * inv_n - ox * ox - oy * oy;
   if (!(r2 > 1e-8)) return std::nullopt;  // all points coincide
   const double s = 1.0 / std::sqrt(r2);
+  const double mx = x0 + ox, my = y0 + oy;
 
-  // Normal equations of [x^2, 2xy, -2x, -2y, -1] Phi = -y^2.
-  Eigen::Matrix<double, 5, 5> AtA = Eigen::Matrix<double, 5, 5>::Zero();
-  Eigen::Matrix<double, 5, 1> Atb = Eigen::Matrix<double, 5, 1>::Zero();
+  // Normal equations of [x^2, 2xy, -2x, -2y, -1] Phi = -y^2: every entry of A^T A and A^T b is
+  // a moment sum x^i y^j (i + j <= 4) of the normalised points, accumulated in one pass.
+  double m40 = 0, m31 = 0, m22 = 0, m13 = 0, m30 = 0, m21 = 0, m12 = 0, m03 = 0, m20 = 0,
+         m11 = 0, m02 = 0, m10 = 0, m01 = 0;
   for (const auto& p : pts) {
     const double x = (p.x - mx) * s, y = (p.y - my) * s;
-    Eigen::Matrix<double, 5, 1> r;
-    r << x * x, 2 * x * y, -2 * x, -2 * y, -1.0;
-    AtA.selfadjointView<Eigen::Lower>().rankUpdate(r);
-    Atb += r * (-y * y);
+    const double xx = x * x, xy = x * y, yy = y * y;
+    m40 += xx * xx;
+    m31 += xx * xy;
+    m22 += xx * yy;
+    m13 += xy * yy;
+    m30 += xx * x;
+    m21 += xx * y;
+    m12 += x * yy;
+    m03 += yy * y;
+    m20 += xx;
+    m11 += xy;
+    m02 += yy;
+    m10 += x;
+    m01 += y;
   }
-  AtA = AtA.selfadjointView<Eigen::Lower>();
+  const double m00 = double(n);
+  Eigen::Matrix<double, 5, 5> AtA;
+  AtA << m40, 2 * m31, -2 * m30, -2 * m21, -m20,  //
+      2 * m31, 4 * m22, -4 * m21, -4 * m12, -2 * m11,  //
+      -2 * m30, -4 * m21, 4 * m20, 4 * m11, 2 * m10,  //
+      -2 * m21, -4 * m12, 4 * m11, 4 * m02, 2 * m01,  //
+      -m20, -2 * m11, 2 * m10, 2 * m01, m00;
+  Eigen::Matrix<double, 5, 1> Atb;
+  Atb << -m22, -2 * m13, 2 * m12, 2 * m03, m02;
   Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(AtA);
   if (ldlt.info() != Eigen::Success) return std::nullopt;
   const auto d = ldlt.vectorD().cwiseAbs();
@@ -99,11 +121,17 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
   if (!ellipse_from_conic(Q, &en)) return std::nullopt;
 
   // rho: RMS Sampson distance / sqrt(a b), scale invariant, so computed in normalised units.
-  const AxisFrame f(en);
+  // The Sampson distance |Q(p)| / |grad Q(p)| does not depend on the conic's scale, so it is
+  // evaluated on the fitted coefficients directly.
+  const double qa = phi(0), qb = phi(1), qd = -phi(2), qe = -phi(3), qf = -phi(4);
   double sum = 0;
   for (const auto& p : pts) {
-    const double ds = f.sampson((p.x - mx) * s, (p.y - my) * s);
-    sum += ds * ds;
+    const double x = (p.x - mx) * s, y = (p.y - my) * s;
+    const double gx = qa * x + qb * y + qd, gy = qb * x + y + qe;
+    const double q = x * (gx + qd) + y * (gy + qe) + qf;  // = x^T Q x in homogeneous form
+    const double g2 = 4.0 * (gx * gx + gy * gy);
+    sum += g2 > 1e-24 ? q * q / g2 : x * x + y * y - 2.0 * (x * en.cx + y * en.cy) +
+                                         en.cx * en.cx + en.cy * en.cy;
   }
   const double rho = std::sqrt(sum / double(n)) / std::sqrt(en.a * en.b);
 
