@@ -1,6 +1,7 @@
 #include "alight/ellipse/edges.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cstdlib>
 #include <cstring>
@@ -8,6 +9,8 @@
 namespace alight {
 
 namespace {
+// The strong-pixel scan reads 8 bytes as one little-endian word.
+static_assert(std::endian::native == std::endian::little);
 constexpr uint8_t kWeak = 1, kStrong = 2, kEdge = 255;
 }
 
@@ -63,18 +66,20 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
       const int keep = int(v > low) & int(v > na) & int(v >= nb);
       out[x] = uint8_t(keep + (keep & int(v > high)));  // 0, kWeak or kStrong
     }
-    // Strong pixels seed the hysteresis; skip 8 bytes at a time when none is strong.
-    for (int x = 0; x < W; ++x) {
-      if (x + 8 <= W) {
-        uint64_t word;
-        std::memcpy(&word, out + x, 8);
-        if ((word & 0x0202020202020202ull) == 0) {
-          x += 7;
-          continue;
-        }
+    // Strong pixels seed the hysteresis: 8 bytes at a time, the strong ones (value 2, the only
+    // value with bit 1 set) found by counting trailing zeros of the masked word.
+    int x = 0;
+    for (; x + 8 <= W; x += 8) {
+      uint64_t word;
+      std::memcpy(&word, out + x, 8);
+      uint64_t strong = word & 0x0202020202020202ull;
+      while (strong != 0) {
+        stack.push_back(out + x + (__builtin_ctzll(strong) >> 3));
+        strong &= strong - 1;
       }
-      if (out[x] == kStrong) stack.push_back(out + x);
     }
+    for (; x < W; ++x)
+      if (out[x] == kStrong) stack.push_back(out + x);
     std::rotate(rows, rows + 1, rows + 3);
   }
   // Hysteresis: strong pixels and the weak pixels 8-connected to them become edges.
