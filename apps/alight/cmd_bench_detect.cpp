@@ -38,6 +38,8 @@ struct ModeResult {
   int detected = 0;
   double distance_rel_median = 0;
   double total_cpu = 0;  // median thread CPU time of detect(), ms
+  // Ellipse sub-stages (EllipseStats), medians of the fastest run per frame, ms; fits per frame.
+  double edges = 0, link = 0, lines = 0, curves = 0, group = 0, refine = 0, fits = 0;
 };
 
 double thread_cpu_ms() {
@@ -57,22 +59,32 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
   for (std::size_t i = 0; i < std::min<std::size_t>(5, frames.size()); ++i)
     det.detect(frames[i].image, ctx);  // warm up
   std::vector<double> r, e, m, p, t, cpu, dist;
+  std::vector<double> se, sl, sd, sc, sg, sr, sf;
   ModeResult out;
   for (const Frame& f : frames) {
     ctx.attitude = f.attitude;
     DetectResult res;
     DetectTiming best;
+    EllipseStats best_st;
     double best_cpu = 0;
     for (int k = 0; k < repeat; ++k) {
       const double c0 = thread_cpu_ms();
       res = det.detect(f.image, ctx);
       const double c = thread_cpu_ms() - c0;
       const DetectTiming& tm = res.timing;
+      const EllipseStats& es = res.ellipse_stats;
       if (k == 0) {
         best = tm;
+        best_st = es;
         best_cpu = c;
         continue;
       }
+      best_st.edges_ms = std::min(best_st.edges_ms, es.edges_ms);
+      best_st.link_ms = std::min(best_st.link_ms, es.link_ms);
+      best_st.lines_ms = std::min(best_st.lines_ms, es.lines_ms);
+      best_st.curves_ms = std::min(best_st.curves_ms, es.curves_ms);
+      best_st.group_ms = std::min(best_st.group_ms, es.group_ms);
+      best_st.refine_ms = std::min(best_st.refine_ms, es.refine_ms);
       best.rectify_ms = std::min(best.rectify_ms, tm.rectify_ms);
       best.ellipses_ms = std::min(best.ellipses_ms, tm.ellipses_ms);
       best.match_ms = std::min(best.match_ms, tm.match_ms);
@@ -86,6 +98,13 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
     p.push_back(best.pose_ms);
     t.push_back(best.total_ms);
     cpu.push_back(best_cpu);
+    se.push_back(best_st.edges_ms);
+    sl.push_back(best_st.link_ms);
+    sd.push_back(best_st.lines_ms);
+    sc.push_back(best_st.curves_ms);
+    sg.push_back(best_st.group_ms);
+    sr.push_back(best_st.refine_ms);
+    sf.push_back(best_st.fits);
     std::vector<EllipseGeometry> dets;
     for (const auto& d : res.detections) dets.push_back(d.ellipse_px);
     const EllipseGeometry te{f.truth.ellipse.cx, f.truth.ellipse.cy, f.truth.ellipse.a,
@@ -102,6 +121,13 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
   out.pose = eval::quantile(p, 0.5);
   out.total = eval::quantile(t, 0.5);
   out.total_cpu = eval::quantile(cpu, 0.5);
+  out.edges = eval::quantile(se, 0.5);
+  out.link = eval::quantile(sl, 0.5);
+  out.lines = eval::quantile(sd, 0.5);
+  out.curves = eval::quantile(sc, 0.5);
+  out.group = eval::quantile(sg, 0.5);
+  out.refine = eval::quantile(sr, 0.5);
+  out.fits = eval::quantile(sf, 0.5);
   out.distance_rel_median = eval::quantile(dist, 0.5);
   return out;
 }
@@ -180,6 +206,10 @@ int run_bench(const BenchArgs& a) {
     j["max_view_deg"] = a.max_view;
     j["median_ms"] = stages_json(edge);
     j["total_cpu_ms"] = round_to(edge.total_cpu, 4);
+    j["ellipse_stages_ms"] = {{"edges", round_to(edge.edges, 4)},   {"link", round_to(edge.link, 4)},
+                              {"lines", round_to(edge.lines, 4)},   {"curves", round_to(edge.curves, 4)},
+                              {"group", round_to(edge.group, 4)},   {"refine", round_to(edge.refine, 4)}};
+    j["ellipse_fits_per_frame"] = edge.fits;
     j["detection_rate"] = round_to(static_cast<double>(edge.detected) / n, 4);
     j["distance_error_rel_median"] = std::isfinite(edge.distance_rel_median)
                                          ? nlohmann::json(round_to(edge.distance_rel_median, 5))

@@ -329,6 +329,7 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
   std::sort(by_end_x.begin(), by_end_x.end(),
             [&](int i, int j) { return arcs_[i].p1.x < arcs_[j].p1.x; });
   used_.assign(na, 0);
+  pair_fits_.clear();
 
   const float gap_max = float(p.group_max_gap_px);
   const float turn_max = float(p.group_max_turn_deg * M_PI / 180.0);
@@ -411,9 +412,25 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
                   [](const Cand& x, const Cand& y) { return x.cost < y.cost; });
         bool grown = false;
         for (size_t c = 0; c < cands.size() && c < 3 && !grown; ++c) {
-          gather(group_, cands[c].arc, kMaxGrowFitPoints);
-          ++st.fits;
-          const auto e = ellifit(fit_pts_);
+          // A two-arc fit is the same whichever arc seeds the group (arcs of groups that fail
+          // validation seed again later): fitted once per pair and frame.
+          std::optional<Ellipse> e;
+          if (group_.size() == 1) {
+            const int lo_arc = std::min(group_[0], cands[c].arc);
+            const int hi_arc = std::max(group_[0], cands[c].arc);
+            const uint64_t key = (uint64_t(uint32_t(lo_arc)) << 32) | uint32_t(hi_arc);
+            auto [it, inserted] = pair_fits_.try_emplace(key);
+            if (inserted) {
+              gather(group_, cands[c].arc, kMaxGrowFitPoints);
+              ++st.fits;
+              it->second = ellifit(fit_pts_);
+            }
+            e = it->second;
+          } else {
+            gather(group_, cands[c].arc, kMaxGrowFitPoints);
+            ++st.fits;
+            e = ellifit(fit_pts_);
+          }
           if (fit_ok(e) && arc_fits(*e, arcs_[cands[c].arc])) {
             if (dir == 0)
               group_.push_back(cands[c].arc);

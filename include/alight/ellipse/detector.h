@@ -23,8 +23,11 @@
 // out in the map's (rectified) frame without remapping the image.
 
 #include <opencv2/core/mat.hpp>
+#include <cstdint>
 #include <memory>
+#include <optional>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "alight/ellipse/contours.h"
@@ -147,6 +150,7 @@ class EllipseDetector {
   std::vector<char> used_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
+  std::unordered_map<uint64_t, std::optional<Ellipse>> pair_fits_;  ///< two-arc fits, by arc pair
   std::vector<Proposal> proposals_;
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
