@@ -135,33 +135,89 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   const double pixels_per_step =
       step * std::max(H.col(0).head<2>().norm(), H.col(1).head<2>().norm()) / qc.z();
   const int ss = pixels_per_step > params_.antialias_above_px ? 2 : 1;
-  const double sub = step / ss;
   const double fill_radius2 = std::pow(1.0 + 2.5 * step, 2);
   const Eigen::Vector3d dq_x = H.col(0) * step;  // q changes linearly along a patch row
   const float inv_ss2 = 1.0f / static_cast<float>(ss * ss);
   int outside = 0, sampled = 0;
-  for (int i = 0; i < N; ++i) {
-    const double y = (c0 - i) * step;
-    const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));  // row inside the disc
-    const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
-    const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
-    if (j_begin > j_end) continue;
-    for (int si = 0; si < ss; ++si) {
-      for (int sj = 0; sj < ss; ++sj) {
-        const double xs = (j_begin - c0) * step + (sj - 0.5 * (ss - 1)) * sub;
-        const double ys = y - (si - 0.5 * (ss - 1)) * sub;
-        Eigen::Vector3d q = H * Eigen::Vector3d(xs, ys, 1.0);
-        float* row = &base[static_cast<size_t>(i) * N];
-        for (int j = j_begin; j <= j_end; ++j, q += dq_x) {
-          if (!(q.z() > 0.0)) return out;  // the plane is behind the camera: not this solution
-          const double iz = 1.0 / q.z();
-          Eigen::Vector2d px(q.x() * iz, q.y() * iz);
-          if (image.rectifier != nullptr) px = image.rectifier->unrectify_point(px);
-          float val = 0.0f;
-          if (!sample_bilinear(image.gray, px.x(), px.y(), &val)) ++outside;
-          ++sampled;
-          row[j] += val * inv_ss2;
+  // Image position of pad point (x, y) (units of r), or false if the plane is behind the camera.
+  auto to_image = [&](const Eigen::Vector3d& q, Eigen::Vector2d* px) {
+    if (!(q.z() > 0.0)) return false;
+    const double iz = 1.0 / q.z();
+    *px = Eigen::Vector2d(q.x() * iz, q.y() * iz);
+    if (image.rectifier != nullptr) *px = image.rectifier->unrectify_point(*px);
+    return true;
+  };
+  if (ss == 1) {
+    for (int i = 0; i < N; ++i) {
+      const double y = (c0 - i) * step;
+      const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));  // row inside the disc
+      const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
+      const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
+      if (j_begin > j_end) continue;
+      Eigen::Vector3d q = H * Eigen::Vector3d((j_begin - c0) * step, y, 1.0);
+      float* row = &base[static_cast<size_t>(i) * N];
+      for (int j = j_begin; j <= j_end; ++j, q += dq_x) {
+        Eigen::Vector2d px;
+        if (!to_image(q, &px)) return out;  // the plane is behind the camera: not this solution
+        float val = 0.0f;
+        if (!sample_bilinear(image.gray, px.x(), px.y(), &val)) ++outside;
+        ++sampled;
+        row[j] = val;
+      }
+    }
+  } else {
+    // Large candidates, 2x2 samples per patch pixel at a quarter pixel from its corners: the
+    // lens and perspective map is smooth over one patch pixel (a few image pixels), so it is
+    // evaluated exactly at the patch pixels' corners only and interpolated bilinearly for the
+    // samples (a quarter of the unrectify calls; position error well below 0.01 px).
+    thread_local std::vector<Eigen::Vector2d> corners;
+    thread_local std::vector<int> jb, je;
+    corners.resize(static_cast<size_t>(N + 1) * (N + 1));
+    jb.assign(N, 0);
+    je.assign(N, -1);
+    for (int i = 0; i < N; ++i) {
+      const double y = (c0 - i) * step;
+      const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));
+      jb[i] = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
+      je[i] = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
+    }
+    // Corner row ci bounds patch rows ci - 1 and ci.
+    for (int ci = 0; ci <= N; ++ci) {
+      int lo = N + 1, hi = -1;
+      for (const int i : {ci - 1, ci}) {
+        if (i < 0 || i >= N || jb[i] > je[i]) continue;
+        lo = std::min(lo, jb[i]);
+        hi = std::max(hi, je[i] + 1);
+      }
+      if (lo > hi) continue;
+      const double yc = (0.5 * N - ci) * step;
+      Eigen::Vector3d q = H * Eigen::Vector3d((lo - 0.5 * N) * step, yc, 1.0);
+      Eigen::Vector2d* crow = &corners[static_cast<size_t>(ci) * (N + 1)];
+      for (int cj = lo; cj <= hi; ++cj, q += dq_x)
+        if (!to_image(q, &crow[cj])) return out;  // the plane is behind the camera
+    }
+    constexpr double kW[2] = {0.75, 0.25};  // weight of the near corner for the two samples
+    for (int i = 0; i < N; ++i) {
+      if (jb[i] > je[i]) continue;
+      const Eigen::Vector2d* top = &corners[static_cast<size_t>(i) * (N + 1)];
+      const Eigen::Vector2d* bot = top + (N + 1);
+      float* row = &base[static_cast<size_t>(i) * N];
+      for (int j = jb[i]; j <= je[i]; ++j) {
+        float acc = 0.0f;
+        for (int si = 0; si < 2; ++si) {
+          const double wt = kW[si];
+          const Eigen::Vector2d l = wt * top[j] + (1.0 - wt) * bot[j];
+          const Eigen::Vector2d r = wt * top[j + 1] + (1.0 - wt) * bot[j + 1];
+          for (int sj = 0; sj < 2; ++sj) {
+            const double wl = kW[sj];
+            const Eigen::Vector2d px = wl * l + (1.0 - wl) * r;
+            float val = 0.0f;
+            if (!sample_bilinear(image.gray, px.x(), px.y(), &val)) ++outside;
+            ++sampled;
+            acc += val;
+          }
         }
+        row[j] = acc * inv_ss2;
       }
     }
   }
