@@ -154,13 +154,26 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
       const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
       const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
       if (j_begin > j_end) continue;
+      // The map is evaluated exactly at every other patch pixel of the row (and its last one);
+      // the pixels between take the midpoint of their neighbours' positions (one patch pixel
+      // spans at most antialias_above_px image pixels here: the map's curvature over two of
+      // them moves a position by far less than 0.01 px).
+      thread_local std::vector<Eigen::Vector2d> pos;
+      pos.resize(static_cast<size_t>(N));
       Eigen::Vector3d q = H * Eigen::Vector3d((j_begin - c0) * step, y, 1.0);
+      const Eigen::Vector3d dq_x2 = 2.0 * dq_x;
+      int j = j_begin;
+      for (; j <= j_end; j += 2, q += dq_x2)
+        if (!to_image(q, &pos[j])) return out;  // the plane is behind the camera
+      if (j - 2 != j_end) {
+        q = H * Eigen::Vector3d((j_end - c0) * step, y, 1.0);
+        if (!to_image(q, &pos[j_end])) return out;
+      }
+      for (j = j_begin + 1; j < j_end; j += 2) pos[j] = 0.5 * (pos[j - 1] + pos[j + 1]);
       float* row = &base[static_cast<size_t>(i) * N];
-      for (int j = j_begin; j <= j_end; ++j, q += dq_x) {
-        Eigen::Vector2d px;
-        if (!to_image(q, &px)) return out;  // the plane is behind the camera: not this solution
+      for (j = j_begin; j <= j_end; ++j) {
         float val = 0.0f;
-        if (!sample_bilinear(image.gray, px.x(), px.y(), &val)) ++outside;
+        if (!sample_bilinear(image.gray, pos[j].x(), pos[j].y(), &val)) ++outside;
         ++sampled;
         row[j] = val;
       }
