@@ -402,6 +402,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
         for (auto it = lo; it != idx.end(); ++it) {
           const Arc& aj = arcs_[*it];
           if ((dir == 0 ? aj.p0.x : aj.p1.x) > q.x + gap_max) break;
+          // Cheap rejections first (each implies link_cost < 0 or a skip below).
+          if (std::fabs((dir == 0 ? aj.p0.y : aj.p1.y) - q.y) > gap_max) continue;
+          if (aj.polarity != tip.polarity) continue;
           if (used_[*it] || std::find(group_.begin(), group_.end(), *it) != group_.end()) continue;
           if (group_turn + aj.turn > full_turn) continue;
           const float c = dir == 0 ? link_cost(tip, aj) : link_cost(aj, tip);
