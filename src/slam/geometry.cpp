@@ -123,7 +123,8 @@ Eigen::Isometry3d exp_se3(const Eigen::Matrix<double, 6, 1>& xi) {
 
 PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std::vector<Eigen::Vector3d>& p_map,
                              const std::vector<Eigen::Vector2d>& xn, double f_px, double huber_px,
-                             double inlier_px, int iterations, const std::optional<RotationPrior>& rotation_prior) {
+                             double inlier_px, int iterations, const std::optional<RotationPrior>& rotation_prior,
+                             const std::optional<PositionPrior>& position_prior) {
   PoseRefineResult out;
   Eigen::Isometry3d T = T_cam_map_guess;
   const double k = huber_px / f_px;  // Huber threshold in normalised units
@@ -157,6 +158,14 @@ PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std
       H.topLeftCorner<3, 3>() += w * Eigen::Matrix3d::Identity();
       g.head<3>() += w * r;
     }
+    if (position_prior) {
+      // Residual c - c_prior with c = -R^T t; for a left perturbation dc/dv = -R^T, dc/domega ~ 0.
+      const Eigen::Matrix3d Rt = T.linear().transpose();
+      const Eigen::Vector3d r = -(Rt * T.translation()) - position_prior->c_map;
+      const double w = 1.0 / (position_prior->std_units * position_prior->std_units) / (f_px * f_px);
+      H.bottomRightCorner<3, 3>() += w * Eigen::Matrix3d::Identity();  // (-R^T)^T (-R^T) = I
+      g.tail<3>() += w * (-Rt.transpose() * r);
+    }
     const Eigen::Matrix<double, 6, 1> dx = H.ldlt().solve(-g);
     if (!dx.allFinite()) break;
     T = exp_se3(dx) * T;
@@ -180,13 +189,14 @@ PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std
 std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_map, const std::vector<Eigen::Vector2d>& xn,
                                           double f_px, double ransac_px, double huber_px, double inlier_px,
                                           const std::optional<Eigen::Isometry3d>& guess, int min_inliers,
-                                          const std::optional<RotationPrior>& rotation_prior) {
+                                          const std::optional<RotationPrior>& rotation_prior,
+                                          const std::optional<PositionPrior>& position_prior) {
   const int n = static_cast<int>(p_map.size());
   if (n < std::max(6, min_inliers)) return std::nullopt;
   // Fast path: the motion prediction is good enough when most points agree with it.
   std::optional<PoseRefineResult> from_guess;
   if (guess) {
-    PoseRefineResult r = refine_pose(*guess, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior);
+    PoseRefineResult r = refine_pose(*guess, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior, position_prior);
     if (r.inliers >= min_inliers && r.inliers >= 0.95 * n) return r;
     if (r.inliers >= min_inliers) from_guess = r;
   }
@@ -210,7 +220,7 @@ std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
   T.linear() = R;
   T.translation() = t;
-  PoseRefineResult r = refine_pose(T, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior);
+  PoseRefineResult r = refine_pose(T, p_map, xn, f_px, huber_px, inlier_px, 8, rotation_prior, position_prior);
   // Keep the guess's solution unless RANSAC's is clearly better: with distant points a small
   // translation across the view and a rotation explain the image almost equally well, and
   // switching between such solutions makes the track jump (continuity first).

@@ -65,16 +65,26 @@ struct RotationPrior {
   double std_rad = 0.005;
 };
 
+/// Optional prior on the camera centre (map units), e.g. the previous pose moved by the navdata
+/// displacement since: with distant points a small translation is weakly observed, and a
+/// frame-to-frame prior stops the pose jumping along the ambiguous directions.
+struct PositionPrior {
+  Eigen::Vector3d c_map = Eigen::Vector3d::Zero();
+  double std_units = 0.01;
+};
+
 PoseRefineResult refine_pose(const Eigen::Isometry3d& T_cam_map_guess, const std::vector<Eigen::Vector3d>& p_map,
                              const std::vector<Eigen::Vector2d>& xn, double f_px, double huber_px,
                              double inlier_px, int iterations = 8,
-                             const std::optional<RotationPrior>& rotation_prior = std::nullopt);
+                             const std::optional<RotationPrior>& rotation_prior = std::nullopt,
+                             const std::optional<PositionPrior>& position_prior = std::nullopt);
 
 /// Robust PnP: RANSAC (OpenCV) then refine_pose. nullopt when RANSAC finds no model.
 std::optional<PoseRefineResult> solve_pnp(const std::vector<Eigen::Vector3d>& p_map, const std::vector<Eigen::Vector2d>& xn,
                                           double f_px, double ransac_px, double huber_px, double inlier_px,
                                           const std::optional<Eigen::Isometry3d>& guess, int min_inliers,
-                                          const std::optional<RotationPrior>& rotation_prior = std::nullopt);
+                                          const std::optional<RotationPrior>& rotation_prior = std::nullopt,
+                                          const std::optional<PositionPrior>& position_prior = std::nullopt);
 
 Eigen::Isometry3d exp_se3(const Eigen::Matrix<double, 6, 1>& xi);  ///< [rotation; translation]
 

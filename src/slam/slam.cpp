@@ -282,7 +282,12 @@ struct MonocularSlam::Impl {
     auto j = std::make_unique<MappingJob>();
     // Window: the last ba_window keyframes; their points; every observer of those (older ones fixed).
     std::vector<int> window;
-    for (auto it = map.keyframes.rbegin(); it != map.keyframes.rend() && static_cast<int>(window.size()) < p.ba_window; ++it)
+    // A small map is adjusted whole (its first two keyframes fixed): the early map is where the
+    // scale and the geometry are still weak, and every keyframe constrains the others.
+    const int window_size = static_cast<int>(map.keyframes.size()) <= p.global_ba_max_keyframes
+                                ? static_cast<int>(map.keyframes.size())
+                                : p.ba_window;
+    for (auto it = map.keyframes.rbegin(); it != map.keyframes.rend() && static_cast<int>(window.size()) < window_size; ++it)
       window.push_back(it->first);
     std::reverse(window.begin(), window.end());
     std::unordered_map<int, int> pose_index;
@@ -338,10 +343,22 @@ struct MonocularSlam::Impl {
     stats.mapping_ms_total += j.ms;
     stats.mapping_ms_max = std::max(stats.mapping_ms_max, j.ms);
     if (!j.summary.usable) return;
+    // The tracked pose stays where it is relative to the newest keyframe (the map moved under it:
+    // without this the next frame's pose jumps by the adjustment, against the motion prior).
+    std::optional<Eigen::Isometry3d> T_cam_kf, T_prev_kf;
+    if (auto it = map.keyframes.find(last_kf_id); it != map.keyframes.end()) {
+      T_cam_kf = T_cam_map * it->second.T_cam_map.inverse();
+      T_prev_kf = T_cam_map_prev * it->second.T_cam_map.inverse();
+    }
     for (std::size_t i = 0; i < j.pose_kf.size(); ++i) {
       if (j.problem.pose_fixed[i]) continue;
       auto it = map.keyframes.find(j.pose_kf[i]);
       if (it != map.keyframes.end()) it->second.T_cam_map = j.problem.T_cam_map[i];
+    }
+    if (T_cam_kf && p.adjust_pose_on_merge) {
+      const Eigen::Isometry3d& T_kf_map = map.keyframes.at(last_kf_id).T_cam_map;
+      T_cam_map = *T_cam_kf * T_kf_map;
+      T_cam_map_prev = *T_prev_kf * T_kf_map;
     }
     for (std::size_t i = 0; i < j.point_ids.size(); ++i) {
       auto it = map.points.find(j.point_ids[i]);
@@ -930,8 +947,21 @@ struct MonocularSlam::Impl {
                                         (rotation_from_rpy(odo_prev->attitude_rad) * R_bc);
         rot_prior = RotationPrior{R_c1_c0 * T_cam_map.linear(), deg2rad(p.rotation_prior_std_deg)};
       }
-      auto r = solve_pnp(P, X, f_px, p.ransac_threshold_px, p.huber_px, p.inlier_threshold_px, T_cam_map,
-                         p.min_inliers, rot_prior);
+      // The camera centre predicted by the navdata displacement since the previous frame.
+      std::optional<PositionPrior> pos_prior;
+      Eigen::Isometry3d guess_pose = T_cam_map;
+      if ((p.position_prior_std_m > 0 || p.position_prior_rel > 0) && odo_now && odo_prev && prev_frame_t_ns > 0) {
+        const Eigen::Vector3d d_odom = T_odom_cam_of(odo_now->T_odom_body()).translation() -
+                                       T_odom_cam_of(odo_prev->T_odom_body()).translation();
+        const double s = current_scale();
+        const Eigen::Vector3d c_prev = -(T_cam_map.linear().transpose() * T_cam_map.translation());
+        pos_prior = PositionPrior{c_prev + R_odom_map.transpose() * d_odom / s,
+                                  (p.position_prior_std_m + p.position_prior_rel * d_odom.norm()) / s};
+        if (rot_prior) guess_pose.linear() = rot_prior->R_cam_map;
+        guess_pose.translation() = -(guess_pose.linear() * pos_prior->c_map);
+      }
+      auto r = solve_pnp(P, X, f_px, p.ransac_threshold_px, p.huber_px, p.inlier_threshold_px, guess_pose,
+                         p.min_inliers, rot_prior, pos_prior);
       if (p.debug_log && r) {
         const Eigen::Vector3d c0 = T_cam_map.inverse().translation(), c1 = r->T_cam_map.inverse().translation();
         std::fprintf(stderr, "dbg pnp n=%zu inl=%d rmse=%.2f moved %.4f units\n", P.size(), r->inliers, r->rmse_px, (c1 - c0).norm());

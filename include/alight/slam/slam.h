@@ -59,6 +59,13 @@ struct SlamParams {
   double inlier_threshold_px = 2.5;  ///< inlier after refinement (pixels)
   /// Prior on the frame-to-frame rotation from the navdata attitude (std, degrees; 0: off).
   double rotation_prior_std_deg = 0.3;
+  /// Prior on the frame-to-frame camera displacement from the navdata dead reckoning: std
+  /// position_prior_std_m + position_prior_rel * |displacement| (metres, through the current
+  /// scale; 0 and 0: off). With the map's points on walls 2-4 m away, lateral translation and
+  /// yaw (forward translation and depth) are nearly ambiguous and the pose jumped by 5-10 cm in
+  /// one frame with every point an inlier.
+  double position_prior_std_m = 0.01;
+  double position_prior_rel = 0.3;
   int min_inliers = 20;              ///< fewer PnP inliers: the frame is lost
   double good_ratio = 0.3;           ///< inliers / expected >= this: good (tum_ardrone)
   double weak_ratio = 0.15;          ///< >= this: weak, else lost (tum_ardrone)
@@ -82,6 +89,7 @@ struct SlamParams {
   // Mapping.
   int ba_window = 6;                  ///< local bundle adjustment over the last N keyframes
   int ba_iterations = 8;              ///< Ceres iterations per local BA
+  int global_ba_max_keyframes = 0;    ///< maps with at most this many keyframes are adjusted whole
   double ba_huber_px = 1.5;           ///< robust loss scale (Huber), pixels
   int ba_min_fixed_poses = 2;         ///< gauge: at least this many fixed poses (2 also fixes the scale)
   double cull_error_px = 4.0;         ///< observations worse than this after BA are removed
@@ -90,6 +98,7 @@ struct SlamParams {
   int max_keyframes = 60;             ///< oldest keyframes beyond this are dropped
   int mapping_lag_frames = 3;         ///< a mapping job is merged this many frames later
   bool synchronous_mapping = false;   ///< run mapping jobs on the caller's thread
+  bool adjust_pose_on_merge = true;   ///< a merge moves the tracked pose with the newest keyframe
 
   // Relocalisation.
   int reloc_orb_features = 600;       ///< ORB features detected in a lost frame
