@@ -35,6 +35,7 @@ std::string MissionParams::validate() const {
   if (confirm_sightings < 1) return "confirm_sightings must be at least 1";
   if (!(center_tolerance_m > 0 && land_tolerance_m > 0)) return "tolerances must be positive";
   if (!(recover_altitude_m >= approach_altitude_m)) return "recover altitude must not be below the approach altitude";
+  if (recover_search_rings < 1 || recover_search_rings > 4) return "recover_search_rings must be in [1, 4]";
   if (!(scan_forward_m >= 0 && scan_forward_m <= 5.0)) return "scan_forward_m must be in [0, 5] m";
   if (scan_forward_m > 0 && !(scan_forward_step_m >= 0.1)) return "scan_forward_step_m must be at least 0.1 m";
   if (!(scan_forward_altitude_m > 0.2 && scan_forward_altitude_m < 3.0)) return "scan_forward_altitude_m must be in (0.2, 3) m";
@@ -397,12 +398,13 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       if (bottom_sightings > 0) {
         out.reset_pad_landmark = true;
         go(MissionState::kCenter, t, "pad found while searching");
-      } else if (leg >= 4) {
+      } else if (leg >= 4 * params_.recover_search_rings) {
         abort(t, "pad lost and not found again");
       } else {
-        const double angle = setpoint_.yaw_rad + leg * kPi / 2.0;
+        const int ring = leg / 4;
+        const double angle = setpoint_.yaw_rad + leg * kPi / 2.0 + ring * kPi / 4.0;
         setpoint_.p_world_m = recover_center_;
-        setpoint_.p_world_m.head<2>() += params_.recover_search_radius_m * heading_vector(angle);
+        setpoint_.p_world_m.head<2>() += (ring + 1) * params_.recover_search_radius_m * heading_vector(angle);
       }
       break;
     }

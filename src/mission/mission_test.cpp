@@ -237,7 +237,18 @@ TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
   h.in.estimate.p_world_m.z() = 1.6;
   h.step(40);
   ASSERT_EQ(h.mission.state(), MissionState::kRecoverSearch);
-  h.step(4 * 84);  // four legs without a sighting
+  // The first ring of legs at the search radius, then the second one twice as far out.
+  double farthest = 0;
+  for (int i = 0; i < 4 * 84; ++i) {
+    h.step();
+    farthest = std::max(farthest, (h.mission.setpoint().p_world_m.head<2>() - Eigen::Vector2d(1.257, 0.0)).norm());
+  }
+  EXPECT_EQ(h.mission.state(), MissionState::kRecoverSearch);
+  for (int i = 0; i < 4 * 84 && h.mission.state() == MissionState::kRecoverSearch; ++i) {
+    h.step();
+    farthest = std::max(farthest, (h.mission.setpoint().p_world_m.head<2>() - Eigen::Vector2d(1.257, 0.0)).norm());
+  }
+  EXPECT_GT(farthest, 1.9 * MissionParams{}.recover_search_radius_m);
   EXPECT_EQ(h.mission.state(), MissionState::kAbort);
   EXPECT_EQ(h.mission.abort_reason(), "pad lost and not found again");
 }

@@ -116,6 +116,9 @@ struct MissionParams {
   double recover_altitude_m = 1.6;    ///< climb to widen the bottom camera's view
   double recover_search_radius_m = 0.35;
   double recover_search_leg_s = 2.5;
+  /// Rings of four legs each; ring k looks (k + 1) x the radius away, turned by 45 deg from the
+  /// one before (the estimate may keep drifting while the pad is out of view).
+  int recover_search_rings = 2;
   double max_pad_distance_m = 6.0;    ///< farther estimates are not trusted
   double max_pad_sigma_m = 0.25;      ///< landmark std above this is not trusted
   double mission_timeout_s = 120.0;
