@@ -10,6 +10,8 @@
 #include <vector>
 
 #include "alight/core/result.h"
+#include "alight/core/rotation.h"
+#include "alight/sim/flight_model.h"
 
 namespace alight::cli {
 
@@ -33,6 +35,17 @@ inline Result<std::vector<double>> parse_numbers(const std::string& s, std::size
   }
   if (v.size() != n) return make_error(fmt::format("{} '{}' needs {} values: {}", what, s, n, meaning));
   return v;
+}
+
+/// `--start X,Y,YAW` (m, world; deg): the start position and heading of a simulated drone.
+inline Status apply_start_option(const std::string& start, TrueDroneState& state) {
+  if (start.empty()) return Ok{};
+  auto v = parse_numbers(start, 3, "--start", "X,Y (m, world) and YAW (deg) of the drone");
+  if (!v) return make_error(v.error());
+  state.p_world_m.x() = (*v)[0];
+  state.p_world_m.y() = (*v)[1];
+  state.attitude_rad.yaw = deg2rad((*v)[2]);
+  return Ok{};
 }
 
 inline nlohmann::json to_json(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }

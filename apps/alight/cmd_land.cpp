@@ -116,13 +116,7 @@ int run_land(const LandArgs& a) {
   const auto& shared_scene = world->scene;
   SimLandingConfig cfg = paper_setup(shared_scene, world->front, world->bottom, a.seed);
   if (envelope) cfg = eval_run_config(cfg, *envelope, a.seed, false, nullptr);  // one flight of `alight eval land`
-  if (!a.start.empty()) {
-    auto v = parse_numbers(a.start, 3, "--start", "X,Y (m, world) and YAW (deg) of the drone");
-    if (!v) return fail(v.error());
-    cfg.sim.start.p_world_m.x() = (*v)[0];
-    cfg.sim.start.p_world_m.y() = (*v)[1];
-    cfg.sim.start.attitude_rad.yaw = deg2rad((*v)[2]);
-  }
+  if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
     cfg.sim.start.flight_state = FlightState::kHovering;

@@ -40,13 +40,7 @@ int run_sim_ardrone(const SimArdroneArgs& a) {
   const CameraInfo* bottom = &world->bottom;
   // The same start as `alight land` in the simulator: 1.2 m behind the pad, on the ground.
   SimLandingConfig cfg = paper_setup(shared_scene, *front, *bottom, a.seed);
-  if (!a.start.empty()) {
-    auto v = parse_numbers(a.start, 3, "--start", "X,Y (m, world) and YAW (deg) of the drone");
-    if (!v) return fail(v.error());
-    cfg.sim.start.p_world_m.x() = (*v)[0];
-    cfg.sim.start.p_world_m.y() = (*v)[1];
-    cfg.sim.start.attitude_rad.yaw = deg2rad((*v)[2]);
-  }
+  if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
   auto imager = std::make_shared<RenderedScene>(shared_scene, *front, *bottom, cfg.render);
   cfg.sim.start.p_world_m.z() =
       imager->ground_height(cfg.sim.start.p_world_m.x(), cfg.sim.start.p_world_m.y());

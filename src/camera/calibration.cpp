@@ -8,6 +8,8 @@
 #include <opencv2/calib3d.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "alight/core/stats.h"
+
 namespace alight {
 
 namespace {
@@ -22,12 +24,6 @@ std::vector<cv::Point3f> board_points(const ChessboardParams& b) {
   return p;
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
-}
 }  // namespace
 
 std::string ChessboardParams::validate() const {

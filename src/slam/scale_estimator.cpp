@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 
+#include "alight/core/stats.h"
+
 namespace alight::slam {
 
 std::string ScaleParams::validate() const {
@@ -25,13 +27,6 @@ Eigen::Vector3d weights(const ScalePair& p, const ScaleParams& params) {
 double weighted_residual(const ScalePair& p, double lambda, const ScaleParams& params) {
   const Eigen::Vector3d r = p.metric - lambda * p.visual;
   return std::sqrt(r.cwiseProduct(r).dot(weights(p, params)));
-}
-
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  const auto mid = v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2);
-  std::nth_element(v.begin(), mid, v.end());
-  return *mid;
 }
 
 }  // namespace
