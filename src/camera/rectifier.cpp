@@ -7,7 +7,14 @@
 
 namespace alight {
 
-Rectifier::Rectifier(const CameraInfo& cam) : cam_(cam), rect_(cam) {
+Rectifier::Rectifier(const CameraInfo& cam)
+    : cam_(cam),
+      rect_(cam),
+      k1_(cam.dist[0]),
+      k2_(cam.dist[1]),
+      p1_(cam.dist[2]),
+      p2_(cam.dist[3]),
+      k3_(cam.dist[4]) {
   rect_.camera_name = cam.camera_name + "_rect";
   rect_.fy = cam.fx;  // aspect-ratio correction: square pixels
   rect_.dist = {0, 0, 0, 0, 0};
@@ -37,11 +44,6 @@ void Rectifier::rectify_image(const cv::Mat& raw, cv::Mat& rectified) const {
 Eigen::Vector2d Rectifier::rectify_point(const Eigen::Vector2d& raw_px) const {
   const Eigen::Vector2d xn = cam_.pixel_to_normalized(raw_px);
   return {rect_.fx * xn.x() + rect_.cx, rect_.fy * xn.y() + rect_.cy};
-}
-
-Eigen::Vector2d Rectifier::unrectify_point(const Eigen::Vector2d& rect_px) const {
-  return cam_.normalized_to_pixel({(rect_px.x() - rect_.cx) / rect_.fx,
-                                   (rect_px.y() - rect_.cy) / rect_.fy});
 }
 
 Eigen::Matrix3d Rectifier::conic_rect_to_calibrated(const Eigen::Matrix3d& C_rect) const {

@@ -22,6 +22,24 @@ TEST(Rectifier, LookupTableMatchesExactUndistortion) {
   }
 }
 
+TEST(Rectifier, InlineUnrectifyIsTheCameraModel) {
+  // unrectify_point is written out inline for speed; it must stay the camera model's forward
+  // distortion of the rectified camera's normalised coordinates, for both calibrations.
+  for (const CameraId id : {CameraId::kFront, CameraId::kBottom}) {
+    auto cam = load_camera_info(default_calibration_path(id));
+    ASSERT_TRUE(cam.ok());
+    Rectifier r(*cam);
+    const CameraInfo& rc = r.rectified_camera();
+    for (double v = -40.0; v < 400.0; v += 23.7) {
+      for (double u = -50.0; u < 700.0; u += 31.3) {
+        const Eigen::Vector2d model =
+            cam->normalized_to_pixel({(u - rc.cx) / rc.fx, (v - rc.cy) / rc.fy});
+        EXPECT_NEAR((r.unrectify_point({u, v}) - model).norm(), 0.0, 1e-9) << u << " " << v;
+      }
+    }
+  }
+}
+
 TEST(Rectifier, ConicMapsToCalibratedPixels) {
   auto cam = load_camera_info(default_calibration_path(CameraId::kFront));
   ASSERT_TRUE(cam.ok());

@@ -35,8 +35,17 @@ class Rectifier {
   const cv::Mat& point_map() const { return lut_; }
   /// Distorted pixel (sub-pixel) -> rectified pixel, computed exactly (iterative undistortion).
   Eigen::Vector2d rectify_point(const Eigen::Vector2d& raw_px) const;
-  /// Rectified pixel -> distorted raw pixel (forward distortion model).
-  Eigen::Vector2d unrectify_point(const Eigen::Vector2d& rect_px) const;
+  /// Rectified pixel -> distorted raw pixel (forward distortion model). Inline (the matcher
+  /// calls it thousands of times per candidate); same arithmetic as
+  /// cam_.normalized_to_pixel((rect_px - c_rect) / f_rect).
+  Eigen::Vector2d unrectify_point(const Eigen::Vector2d& rect_px) const {
+    const double x = (rect_px.x() - rect_.cx) / rect_.fx, y = (rect_px.y() - rect_.cy) / rect_.fy;
+    const double r2 = x * x + y * y;
+    const double radial = 1.0 + r2 * (k1_ + r2 * (k2_ + r2 * k3_));
+    const double xd = x * radial + 2.0 * p1_ * x * y + p2_ * (r2 + 2.0 * x * x);
+    const double yd = y * radial + p1_ * (r2 + 2.0 * y * y) + 2.0 * p2_ * x * y;
+    return {cam_.fx * xd + cam_.cx, cam_.fy * yd + cam_.cy};
+  }
 
   /// Maps a conic from rectified pixels to pixels of the calibration's own (undistorted) camera
   /// matrix K: C_K = A^-T C_rect A^-1 with A the affine map rect -> K.
@@ -47,6 +56,7 @@ class Rectifier {
   CameraInfo rect_;
   cv::Mat map1_, map2_;  ///< rectified -> raw, fixed point, for cv::remap
   cv::Mat lut_;          ///< CV_32FC2, raw integer pixel -> rectified pixel
+  double k1_, k2_, p1_, p2_, k3_;  ///< plumb_bob coefficients of cam_ (for unrectify_point)
 };
 
 }  // namespace alight
