@@ -14,13 +14,27 @@ static_assert(std::endian::native == std::endian::little);
 constexpr uint8_t kWeak = 1, kStrong = 2, kEdge = 255;
 }
 
+// Integer arithmetic only, so the AVX2 clone (picked at load time on CPUs that have it; the
+// default one elsewhere) gives bit-identical edges with twice the vector width.
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+__attribute__((target_clones("avx2", "default")))
+#endif
 int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Mat& padded,
                  std::vector<uint8_t*>& stack) {
   assert(dx.type() == CV_16SC1 && dy.type() == CV_16SC1 && dx.size() == dy.size());
   const int H = dx.rows, W = dx.cols;
   padded.create(H + 2, W + 2, CV_8UC1);
-  padded.setTo(0);
-  if (H < 3 || W < 3) return 0;
+  if (H < 3 || W < 3) {
+    padded.setTo(0);
+    return 0;
+  }
+  // Only the one-pixel border needs clearing: every interior pixel is written below.
+  std::memset(padded.ptr<uint8_t>(0), 0, W + 2);
+  std::memset(padded.ptr<uint8_t>(H + 1), 0, W + 2);
+  for (int y = 1; y <= H; ++y) {
+    uint8_t* r = padded.ptr<uint8_t>(y);
+    r[0] = r[W + 1] = 0;
+  }
   // Magnitude rows with one column of padding on each side, three rows kept (y-1, y, y+1).
   std::vector<int> buf(3 * (W + 2), 0);
   int* rows[3] = {buf.data() + 1, buf.data() + (W + 2) + 1, buf.data() + 2 * (W + 2) + 1};
