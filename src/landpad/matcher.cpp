@@ -62,6 +62,8 @@ std::string LandpadMatchParams::validate() const {
   if (!(antialias_above_px > 0.0)) return "antialias_above_px must be positive";
   if (!(refine_range_deg >= 0.0 && refine_range_deg <= 45.0))
     return "refine_range_deg must be in [0, 45]";
+  if (!(refine_min_grey_ncc >= -1.0 && refine_min_grey_ncc <= 1.0))
+    return "refine_min_grey_ncc must be in [-1, 1]";
   return {};
 }
 
@@ -127,7 +129,9 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   // rectified pixels; sample the image there (through the lens model for a raw image).
   const Eigen::Matrix3d R0 = rotation_from_normal_and_yaw(pose.n_in_cam, 0.0, forward_in_cam);
   const Eigen::Matrix3d H = homography_pad_to_image(pose, R0, K_rect);
-  std::vector<float> base(static_cast<size_t>(N) * N, 0.0f);
+  // Per-thread buffers, reused across candidates (no allocation per call).
+  thread_local std::vector<float> base;
+  base.assign(static_cast<size_t>(N) * N, 0.0f);
   // Anti-aliasing: when a patch pixel covers more than two image pixels (a large candidate),
   // average 2x2 samples per patch pixel; point samples would give jagged, axis-biased edges.
   const Eigen::Vector3d qc = H.col(2);
@@ -210,17 +214,25 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
         if (!to_image(q, &crow[cj])) return out;  // the plane is behind the camera
     }
     constexpr double kW[2] = {0.75, 0.25};  // weight of the near corner for the two samples
+    // The two sample rows of patch row i, interpolated once per corner column (each corner
+    // column serves the patch pixels on both of its sides).
+    thread_local std::vector<Eigen::Vector2d> sub;
+    sub.resize(2 * static_cast<size_t>(N + 1));
     for (int i = 0; i < N; ++i) {
       if (jb[i] > je[i]) continue;
       const Eigen::Vector2d* top = &corners[static_cast<size_t>(i) * (N + 1)];
       const Eigen::Vector2d* bot = top + (N + 1);
+      for (int si = 0; si < 2; ++si) {
+        const double wt = kW[si];
+        Eigen::Vector2d* srow = &sub[static_cast<size_t>(si) * (N + 1)];
+        for (int cj = jb[i]; cj <= je[i] + 1; ++cj) srow[cj] = wt * top[cj] + (1.0 - wt) * bot[cj];
+      }
       float* row = &base[static_cast<size_t>(i) * N];
       for (int j = jb[i]; j <= je[i]; ++j) {
         float acc = 0.0f;
         for (int si = 0; si < 2; ++si) {
-          const double wt = kW[si];
-          const Eigen::Vector2d l = wt * top[j] + (1.0 - wt) * bot[j];
-          const Eigen::Vector2d r = wt * top[j + 1] + (1.0 - wt) * bot[j + 1];
+          const Eigen::Vector2d& l = sub[static_cast<size_t>(si) * (N + 1) + j];
+          const Eigen::Vector2d& r = (&l)[1];
           for (int sj = 0; sj < 2; ++sj) {
             const double wl = kW[sj];
             const Eigen::Vector2d px = wl * l + (1.0 - wl) * r;
@@ -238,8 +250,8 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   out.evaluated = true;
 
   // Step 2: Otsu's threshold over the disc (ring + interior: bimodal for any ringed marker).
-  std::vector<float> disc_values;
-  disc_values.reserve(disc_idx_.size());
+  thread_local std::vector<float> disc_values;
+  disc_values.clear();
   for (const int k : disc_idx_) disc_values.push_back(base[k]);
   const auto otsu = landpad_steps::otsu_threshold(disc_values);
   if (!otsu.valid || otsu.mean_bright - otsu.mean_dark < params_.min_contrast) {
@@ -252,8 +264,8 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   // the bin-edge refinement of steps.h).
   const float contrast = static_cast<float>(otsu.mean_bright - otsu.mean_dark);
   const float min_grad = 0.15f * contrast;
-  std::vector<landpad_steps::LineVote> votes;
-  votes.reserve(inner_idx_.size());
+  thread_local std::vector<landpad_steps::LineVote> votes;
+  votes.clear();
   for (const int k : inner_idx_) {
     const float gx = base[k + 1] - base[k - 1];  // along +x (pad)
     const float gy = base[k - N] - base[k + N];  // along +y (pad y is up, rows go down)
@@ -347,30 +359,38 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     // The hypothesis first (bars or crossbar along alpha: 90 deg apart, never confused by a few
     // degrees), then a coarse scan (every 4th pixel) and two halvings around the better one
     // (every 2nd, then every pixel), a parabola through the last three samples.
-    if (grey_ncc(yaw0_deg + 90.0, 4) > grey_ncc(yaw0_deg, 4)) yaw0_deg += 90.0;
+    // (The hypothesis' score is the coarse scan's centre sample: computed once.)
+    const double s_alt = grey_ncc(yaw0_deg + 90.0, 4), s_hyp = grey_ncc(yaw0_deg, 4);
+    double s_centre = s_hyp;
+    if (s_alt > s_hyp) yaw0_deg += 90.0, s_centre = s_alt;
     const double range = params_.refine_range_deg;
     const int coarse_n = std::max(1, static_cast<int>(std::ceil(range / 5.0)));
     const double coarse_step = range / coarse_n;
     double best = yaw0_deg, best_s = -2.0;
     for (int k = -coarse_n; k <= coarse_n; ++k) {
       const double y = yaw0_deg + k * coarse_step;
-      const double sc = grey_ncc(y, 4);
+      const double sc = k == 0 ? s_centre : grey_ncc(y, 4);
       if (sc > best_s) best_s = sc, best = y;
     }
-    double h = 0.5 * coarse_step;
-    best_s = grey_ncc(best, 2);
-    const double sm1 = grey_ncc(best - h, 2), sp1 = grey_ncc(best + h, 2);
-    if (sm1 > best_s && sm1 >= sp1) best -= h;
-    else if (sp1 > best_s) best += h;
-    h *= 0.5;
-    const double s0 = grey_ncc(best, 1), sm = grey_ncc(best - h, 1), sp = grey_ncc(best + h, 1);
-    const double den = sm - 2.0 * s0 + sp;
-    if (den < 0.0) best += std::clamp(0.5 * h * (sm - sp) / den, -h, h);
-    else if (sm > s0 || sp > s0) best += sm > sp ? -h : h;
-    yaw0_deg = best;
+    if (best_s < params_.refine_min_grey_ncc) {
+      yaw0_deg = best;  // no pad: the fine steps are skipped
+    } else {
+      double h = 0.5 * coarse_step;
+      best_s = grey_ncc(best, 2);
+      const double sm1 = grey_ncc(best - h, 2), sp1 = grey_ncc(best + h, 2);
+      if (sm1 > best_s && sm1 >= sp1) best -= h;
+      else if (sp1 > best_s) best += h;
+      h *= 0.5;
+      const double s0 = grey_ncc(best, 1), sm = grey_ncc(best - h, 1), sp = grey_ncc(best + h, 1);
+      const double den = sm - 2.0 * s0 + sp;
+      if (den < 0.0) best += std::clamp(0.5 * h * (sm - sp) / den, -h, h);
+      else if (sm > s0 || sp > s0) best += sm > sp ? -h : h;
+      yaw0_deg = best;
+    }
     out.alpha_deg = std::fmod(std::fmod(yaw0_deg + 90.0, 180.0) + 180.0, 180.0);
   }
-  std::vector<float> rot(static_cast<size_t>(N) * N, 0.0f);
+  thread_local std::vector<float> rot;
+  rot.assign(static_cast<size_t>(N) * N, 0.0f);
   rotated(yaw0_deg, 0, 1, [&](size_t m, float v) { rot[inner_idx_[m]] = v; });
 
   // Step 5: binarise with Otsu's threshold and correlate with the reference inside the ring.

@@ -52,6 +52,44 @@ TEST(Matcher, ParamsValidate) {
   p = {};
   p.patch_size_px = 4;
   EXPECT_FALSE(p.validate().empty());
+  p = {};
+  p.refine_min_grey_ncc = 1.5;
+  EXPECT_FALSE(p.validate().empty());
+}
+
+TEST(Matcher, FineRefinementGateKeepsPadsAndRejectsDistractors) {
+  // The fine angle steps are skipped below refine_min_grey_ncc: a pad's solutions must give
+  // the same result as with the refinement always on, and distractors must stay rejected.
+  LandpadMatchParams always;
+  always.refine_min_grey_ncc = -1.0;
+  const LandpadMatcher gated, full(always);
+  std::mt19937 rng(505);
+  int pads = 0, skipped_solutions = 0;
+  while (pads < 40) {
+    const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
+    const Eigen::Matrix3d C =
+        project_circle(test::rect_K(CameraId::kFront), v.R_cam_pad, v.p_pad_in_cam, kR);
+    if (ellipse_from_conic(C)->b < 8.0) continue;
+    ++pads;
+    test::RenderOptions ro;
+    ro.noise_sigma = 3.0;
+    ro.seed = static_cast<unsigned>(pads);
+    const auto g = match_view(gated, v, test::design_landpad, ro);
+    const auto f = match_view(full, v, test::design_landpad, ro);
+    EXPECT_EQ(g.match.is_landpad, f.match.is_landpad);
+    EXPECT_EQ(g.match.best_solution, f.match.best_solution);
+    EXPECT_NEAR(g.match.score, f.match.score, 1e-12);
+    EXPECT_NEAR(yaw_error_deg(g.match.yaw_deg, f.match.yaw_deg), 0.0, 1e-9);
+    for (size_t i = 0; i < g.match.per_solution.size(); ++i)
+      skipped_solutions += g.match.per_solution[i].score != f.match.per_solution[i].score;
+    const std::vector<test::PadDesign> distractors{test::design_ring, test::design_x,
+                                                   test::design_o};
+    for (const auto& d : distractors) {
+      EXPECT_FALSE(match_view(gated, v, d, ro).match.is_landpad);
+      EXPECT_FALSE(match_view(full, v, d, ro).match.is_landpad);
+    }
+  }
+  std::printf("gate: %d pad solutions of %d scored differently\n", skipped_solutions, 2 * pads);
 }
 
 TEST(Matcher, ReferenceIsTheUprightH) {

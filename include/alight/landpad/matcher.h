@@ -43,6 +43,11 @@ struct LandpadMatchParams {
   /// Thin, blurred bars at oblique views bias the gradient and moment angles by several degrees;
   /// the template's maximum is not biased by a symmetric blur. 0 disables.
   double refine_range_deg = 15.0;
+  /// The two finer steps of that refinement (half and quarter of the coarse step, every 2nd and
+  /// every patch pixel) only run for a solution whose best coarse grey-level NCC reaches this:
+  /// below it the candidate is no landpad (its binary score, still computed at the coarse angle,
+  /// stays far under min_score), and the fine angle would only refine the yaw of a non-pad.
+  double refine_min_grey_ncc = 0.3;
   /// Error message if inconsistent, empty if valid.
   std::string validate() const;
 };
