@@ -1,6 +1,7 @@
 #include "alight/ellipse/contours.h"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
 #include <cstring>
@@ -9,6 +10,8 @@ namespace alight {
 
 namespace {
 
+// The seed scan reads 8 pixels as one little-endian word.
+static_assert(std::endian::native == std::endian::little);
 constexpr uint8_t kEdge = 255;    // untraced edge pixel
 constexpr uint8_t kTraced = 128;  // traced edge pixel
 
@@ -95,42 +98,52 @@ void link_edges_padded(cv::Mat& padded, int min_length, std::vector<cv::Point>& 
     tr.gstride = W;
   }
   std::vector<cv::Point> bwd;
+  // Traces the contour through the untraced edge pixel (x, y) (padded coordinates).
+  auto seed = [&](int x, int y, uint8_t* px) {
+    *px = kTraced;
+    const int begin = int(points.size());
+    bwd.clear();
+    // Seed is traced both ways: forward into `points` after the seed, backward into `bwd`.
+    points.emplace_back(x - 1, y - 1);
+    const int d1 = tr.trace(x, y, -1, points);
+    if (d1 >= 0) tr.trace(x, y, (d1 + 4) & 7, bwd);
+    const int fwd_end = int(points.size());
+    bool closed = false;
+    if (bwd.empty()) {
+      const cv::Point q = points.back() - points[begin];
+      closed = fwd_end - begin >= 8 && std::abs(q.x) <= 1 && std::abs(q.y) <= 1;
+    } else {
+      // points = reverse(bwd) + seed + fwd.
+      points.insert(points.begin() + begin, bwd.rbegin(), bwd.rend());
+    }
+    const int end = int(points.size());
+    if (end - begin < min_length) {
+      points.resize(begin);
+      return;
+    }
+    contours.push_back({begin, end, closed});
+  };
+  // Raster scan for seeds, 8 bytes at a time: the pixels are 0, kTraced (128) or kEdge (255),
+  // so the untraced edge pixels are the bytes with bit 0 set. A trace marks pixels further on in
+  // the same word, which is therefore reloaded after each seed.
+  constexpr uint64_t kBit0 = 0x0101010101010101ull;
   for (int y = 1; y <= H; ++y) {
     uint8_t* row = padded.ptr<uint8_t>(y);
-    for (int x = 1; x <= W; ++x) {
-      // Skip 8 empty bytes at a time (most of the image).
-      if (x + 8 <= W + 1) {
-        uint64_t word;
-        std::memcpy(&word, row + x, 8);
-        if (word == 0) {
-          x += 7;
-          continue;
-        }
+    int x0 = 1;
+    for (; x0 + 8 <= W + 1; x0 += 8) {
+      uint64_t word;
+      std::memcpy(&word, row + x0, 8);
+      uint64_t m = word & kBit0;
+      while (m != 0) {
+        const int b = __builtin_ctzll(m) >> 3;
+        if (row[x0 + b] == kEdge) seed(x0 + b, y, row + x0 + b);  // (not another odd value)
+        if (b == 7) break;
+        std::memcpy(&word, row + x0, 8);
+        m = word & kBit0 & (~uint64_t{0} << (8 * (b + 1)));
       }
-      if (row[x] != kEdge) continue;
-      row[x] = kTraced;
-      const int begin = int(points.size());
-      bwd.clear();
-      // Seed is traced both ways: forward into `points` after the seed, backward into `bwd`.
-      points.emplace_back(x - 1, y - 1);
-      const int d1 = tr.trace(x, y, -1, points);
-      if (d1 >= 0) tr.trace(x, y, (d1 + 4) & 7, bwd);
-      const int fwd_end = int(points.size());
-      bool closed = false;
-      if (bwd.empty()) {
-        const cv::Point q = points.back() - points[begin];
-        closed = fwd_end - begin >= 8 && std::abs(q.x) <= 1 && std::abs(q.y) <= 1;
-      } else {
-        // points = reverse(bwd) + seed + fwd.
-        points.insert(points.begin() + begin, bwd.rbegin(), bwd.rend());
-      }
-      const int end = int(points.size());
-      if (end - begin < min_length) {
-        points.resize(begin);
-        continue;
-      }
-      contours.push_back({begin, end, closed});
     }
+    for (int x = x0; x <= W; ++x)
+      if (row[x] == kEdge) seed(x, y, row + x);
   }
 }
 
