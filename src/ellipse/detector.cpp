@@ -358,8 +358,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     const int step = std::max(1, n / 24);
     double sum = 0;
     int cnt = 0;
+    const SampsonDistance dist(e);
     for (int i = a.begin; i < a.end; i += step, ++cnt) {
-      const double d = sampson_distance(e, arc_pts_[i].x, arc_pts_[i].y);
+      const double d = dist(arc_pts_[i].x, arc_pts_[i].y);
       sum += d * d;
     }
     return cnt > 0 && std::sqrt(sum / cnt) <= p.max_rms_px;
@@ -472,8 +473,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       // One round of outlier rejection (e.g. a straight edge merged into the arc at a shallow
       // junction): refit on the points within 2 inlier distances if most points are.
       const size_t n_all = fit_pts_.size();
+      const SampsonDistance dist(*e);
       std::erase_if(fit_pts_, [&](const cv::Point2f& q) {
-        return sampson_distance(*e, q.x, q.y) > 2 * p.inlier_px;
+        return dist(q.x, q.y) > 2 * p.inlier_px;
       });
       if (fit_pts_.size() >= 0.6 * double(n_all)) {
         ++st.fits;
@@ -514,8 +516,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       for (int g : group_)
         all.insert(all.end(), arc_pts_.begin() + arcs_[g].begin, arc_pts_.begin() + arcs_[g].end);
       const Ellipse prev = *e;
+      const SampsonDistance dist(prev);
       std::erase_if(all, [&](const cv::Point2f& q) {
-        return sampson_distance(prev, q.x, q.y) > p.inlier_px;
+        return dist(q.x, q.y) > p.inlier_px;
       });
       if (all.size() > size_t(kMaxFinalFitPoints)) {
         const size_t stride = (all.size() + kMaxFinalFitPoints - 1) / kMaxFinalFitPoints;
@@ -636,19 +639,20 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
 void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   const double tol = 1.5 * params_.inlier_px;
   const double reach = e.a + 3 * tol;
+  const SampsonDistance dist(e);
   for (int k = 0; k < int(arcs_.size()); ++k) {
     const Arc& a = arcs_[k];
     if (used_[k] || a.polarity != polarity) continue;
     if (std::find(group_.begin(), group_.end(), k) != group_.end()) continue;
     if (std::fabs(a.p0.x - e.cx) > reach || std::fabs(a.p0.y - e.cy) > reach) continue;
     const cv::Point2f& mid = arc_pts_[(a.begin + a.end) / 2];
-    if (sampson_distance(e, mid.x, mid.y) > tol) continue;
+    if (dist(mid.x, mid.y) > tol) continue;
     // Most of the arc on the ellipse (its ends may bend into a junction; the polish drops them).
     const int n = a.end - a.begin;
     const int step = std::max(1, n / 24);
     int in = 0, cnt = 0;
     for (int i = a.begin; i < a.end; i += step, ++cnt)
-      in += sampson_distance(e, arc_pts_[i].x, arc_pts_[i].y) <= tol;
+      in += dist(arc_pts_[i].x, arc_pts_[i].y) <= tol;
     if (in >= 0.75 * cnt) group_.push_back(k);
   }
 }

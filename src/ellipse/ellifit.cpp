@@ -152,6 +152,14 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
 
 double sampson_distance(const Ellipse& e, double x, double y) { return AxisFrame(e).sampson(x, y); }
 
+SampsonDistance::SampsonDistance(const Ellipse& e)
+    : c_(std::cos(e.theta)),
+      s_(std::sin(e.theta)),
+      cx_(e.cx),
+      cy_(e.cy),
+      ia2_(1.0 / (e.a * e.a)),
+      ib2_(1.0 / (e.b * e.b)) {}
+
 double ellipse_coverage(const Ellipse& e, std::span<const cv::Point2f> pts, double inlier_px,
                         int* support, int bins) {
   if (bins <= 0 || !(e.a > 0) || !(e.b > 0)) {

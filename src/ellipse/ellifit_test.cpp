@@ -170,5 +170,31 @@ TEST(Ellipse, CoverageCountsInlierBins) {
   EXPECT_EQ(support, 0);
 }
 
+TEST(Ellipse, SampsonDistanceForManyPointsIsThePerPointOne) {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int k = 0; k < 50; ++k) {
+    Ellipse e;
+    e.cx = 300 + 200 * U(rng);
+    e.cy = 180 + 100 * U(rng);
+    e.b = 3 + 40 * std::abs(U(rng));
+    e.a = e.b * (1 + 3 * std::abs(U(rng)));
+    e.theta = 3.2 * U(rng);
+    const SampsonDistance dist(e);
+    for (int i = 0; i < 40; ++i) {
+      const double x = e.cx + 2 * e.a * U(rng), y = e.cy + 2 * e.a * U(rng);
+      EXPECT_EQ(dist(x, y), sampson_distance(e, x, y));
+    }
+    EXPECT_EQ(dist(e.cx, e.cy), sampson_distance(e, e.cx, e.cy));  // zero gradient: centre
+  }
+  // On a circle the Sampson distance of a point 1 px outside, radially, is about 1 px.
+  Ellipse c;
+  c.cx = 10;
+  c.cy = 20;
+  c.a = c.b = 50;
+  c.theta = 0.3;
+  EXPECT_NEAR(SampsonDistance(c)(10 + 51 / std::sqrt(2.0), 20 + 51 / std::sqrt(2.0)), 1.0, 0.02);
+}
+
 }  // namespace
 }  // namespace alight

@@ -15,6 +15,7 @@
 //   d_i = |Q(p_i)| / |grad Q(p_i)|.
 // It is scale invariant: rho = 0.075 means an RMS geometric error of 7.5 % of the mean radius.
 
+#include <cmath>
 #include <opencv2/core/types.hpp>
 #include <optional>
 #include <span>
@@ -30,6 +31,26 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts);
 
 /// Sampson distance [px] of p to the ellipse (first-order geometric distance).
 double sampson_distance(const Ellipse& e, double x, double y);
+
+/// sampson_distance to one ellipse for many points: its axis frame (cos, sin of theta, inverse
+/// squared semi-axes) is computed once instead of per point; same arithmetic, same values.
+class SampsonDistance {
+ public:
+  explicit SampsonDistance(const Ellipse& e);
+  /// Distance of (x, y) [px]: |q| / |grad q| with q = u^2/a^2 + v^2/b^2 - 1 in the axis frame
+  /// (the centre distance where the gradient vanishes).
+  double operator()(double x, double y) const {
+    const double dx = x - cx_, dy = y - cy_;
+    const double u = c_ * dx + s_ * dy, v = -s_ * dx + c_ * dy;
+    const double q = u * u * ia2_ + v * v * ib2_ - 1.0;
+    const double gu = 2.0 * u * ia2_, gv = 2.0 * v * ib2_;
+    const double g = std::sqrt(gu * gu + gv * gv);
+    return g > 1e-12 ? std::fabs(q) / g : std::sqrt(dx * dx + dy * dy);
+  }
+
+ private:
+  double c_, s_, cx_, cy_, ia2_, ib2_;
+};
 
 /// Angular coverage of e by the points within inlier_px (Sampson distance): the fraction of
 /// `bins` equal bins of the parametric angle that hold at least one inlier. *support receives the
