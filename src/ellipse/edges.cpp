@@ -51,7 +51,14 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
   magnitude(-1, rows[0]);
   magnitude(0, rows[1]);
   const int step = int(padded.step);
-  stack.clear();
+  // The hysteresis stack as a plain array with a local top pointer (a vector's end pointer would
+  // be reloaded after every byte store, which may alias it). Every pixel is pushed at most once
+  // (strong ones by the scan, weak ones when they become edges), so H * W entries suffice; the
+  // buffer is kept across calls.
+  const size_t capacity = size_t(H) * size_t(W);
+  if (stack.size() < capacity) stack.resize(capacity);
+  uint8_t** const bottom = stack.data();
+  uint8_t** top = bottom;
   constexpr int kShift = 15;
   constexpr int kTg22 = int(0.4142135623730950488016887242097 * (1 << kShift) + 0.5);
   for (int y = 0; y < H; ++y) {
@@ -88,27 +95,26 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
       std::memcpy(&word, out + x, 8);
       uint64_t strong = word & 0x0202020202020202ull;
       while (strong != 0) {
-        stack.push_back(out + x + (__builtin_ctzll(strong) >> 3));
+        *top++ = out + x + (__builtin_ctzll(strong) >> 3);
         strong &= strong - 1;
       }
     }
     for (; x < W; ++x)
-      if (out[x] == kStrong) stack.push_back(out + x);
+      if (out[x] == kStrong) *top++ = out + x;
     std::rotate(rows, rows + 1, rows + 3);
   }
   // Hysteresis: strong pixels and the weak pixels 8-connected to them become edges.
   const int off[8] = {-step - 1, -step, -step + 1, -1, 1, step - 1, step, step + 1};
   int count = 0;
-  for (uint8_t* p : stack) *p = kEdge;
-  while (!stack.empty()) {
-    uint8_t* p = stack.back();
-    stack.pop_back();
+  for (uint8_t** s = bottom; s != top; ++s) **s = kEdge;
+  while (top != bottom) {
+    uint8_t* p = *--top;
     ++count;
     for (int o : off) {
       uint8_t* q = p + o;
       if (*q == kWeak) {
         *q = kEdge;
-        stack.push_back(q);
+        *top++ = q;
       }
     }
   }

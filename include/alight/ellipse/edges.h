@@ -12,6 +12,7 @@ namespace alight {
 /// into `padded` ((h+2) x (w+2) CV_8UC1, reallocated if needed) with a one-pixel zero border, the
 /// layout link_edges_padded() reads. Thresholds are on |dx| + |dy|: pixels above `high` start
 /// edges, which continue through pixels above `low`. Returns the number of edge pixels.
+/// `stack` is scratch for the hysteresis, grown to h * w entries and kept for the next call.
 int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Mat& padded,
                  std::vector<uint8_t*>& stack);
 
