@@ -34,6 +34,7 @@ void Ekf::initialize(const NavdataMessage& first) {
   base_.P(kYaw, kYaw) = 1e-6;
   base_.P(kYawRate, kYawRate) = 0.01;
   base_.P.diagonal().segment<3>(kPad).setConstant(1e4);
+  base_.P.diagonal().segment<2>(kFlowBias).setConstant(params_.flow_bias_initial_mps * params_.flow_bias_initial_mps);
   pending_.clear();
   commands_.clear();
   initialized_ = true;
@@ -159,6 +160,7 @@ void Ekf::predict(Filter& f, TimeNs t_ns) const {
         params_.attitude_noise_rad * params_.attitude_noise_rad;
     Q(kYawRate, kYawRate) = params_.yaw_rate_noise_radps2 * params_.yaw_rate_noise_radps2;
     Q.diagonal().segment<3>(kPad).setConstant(params_.pad_drift_m * params_.pad_drift_m);
+    Q.diagonal().segment<2>(kFlowBias).setConstant(params_.flow_bias_walk_mps * params_.flow_bias_walk_mps);
     f.P = F * f.P * F.transpose() + Q * dt;
     f.t_ns += step;
   }
@@ -203,11 +205,11 @@ void Ekf::fuse_navdata(Filter& f, const NavdataMessage& m, EkfStats& st) const {
     R << params_.yaw_meas_rad * params_.yaw_meas_rad;
     update<1>(f, nu, H, R, 1e9, st);
   }
-  // Body-frame horizontal velocities from the optical flow.
+  // Body-frame horizontal velocities from the optical flow, biased: h = R(yaw)^T v + b.
   {
     const double c = std::cos(f.x[kYaw]), s = std::sin(f.x[kYaw]);
     const double vx = f.x[kVel], vy = f.x[kVel + 1];
-    Eigen::Matrix<double, 2, 1> h(c * vx + s * vy, -s * vx + c * vy);
+    Eigen::Matrix<double, 2, 1> h(c * vx + s * vy + f.x[kFlowBias], -s * vx + c * vy + f.x[kFlowBias + 1]);
     Eigen::Matrix<double, 2, 1> nu(m.velocity_body_mps.x() - h[0], m.velocity_body_mps.y() - h[1]);
     Eigen::Matrix<double, 2, kSize> H = Eigen::Matrix<double, 2, kSize>::Zero();
     H(0, kVel) = c;
@@ -216,6 +218,7 @@ void Ekf::fuse_navdata(Filter& f, const NavdataMessage& m, EkfStats& st) const {
     H(1, kVel) = -s;
     H(1, kVel + 1) = c;
     H(1, kYaw) = -c * vx - s * vy;
+    H(0, kFlowBias) = H(1, kFlowBias + 1) = 1.0;
     // Adaptive noise: the optical flow is much worse over plain ground (the pad's white
     // square) than the nominal std says; follow the innovations' recent power (time constant
     // ~0.5 s at 200 Hz), never below the nominal value.
@@ -291,7 +294,7 @@ void Ekf::fuse_pad(Filter& f, const Measurement& m, EkfStats& st) const {
   }
   const Eigen::Vector3d h0 = predict_pad_in_cam(f.x, m.mount);
   Eigen::Matrix<double, 3, kSize> H = Eigen::Matrix<double, 3, kSize>::Zero();
-  for (int i = 0; i < kSize; ++i) {
+  for (int i = 0; i < kFlowBias; ++i) {  // the pad's image does not depend on the flow bias
     if (i >= kVel && i < kRoll) continue;
     if (i == kYawRate) continue;
     EkfVector xp = f.x;
@@ -351,6 +354,9 @@ EkfEstimate Ekf::estimate(TimeNs t_ns) const {
   e.pad_world_m = f.x.segment<3>(kPad);
   e.pad_cov = f.P.block<3, 3>(kPad, kPad);
   e.pos_cov = f.P.block<3, 3>(kPos, kPos);
+  e.pad_rel_cov = f.P.block<3, 3>(kPad, kPad) + f.P.block<3, 3>(kPos, kPos) - f.P.block<3, 3>(kPad, kPos) -
+                  f.P.block<3, 3>(kPos, kPad);
+  e.flow_bias_body_mps = f.x.segment<2>(kFlowBias);
   e.ground_offset_m = f.ground_offset_m;
   return e;
 }

@@ -94,6 +94,56 @@ TEST(Ekf, DelayCompensationBeatsFusingOnArrival) {
       << "with " << with.pad_rel_rmse_m << " without " << without.pad_rel_rmse_m;
 }
 
+// GIVEN optical-flow velocities with a per-flight bias of several cm/s and the pad in view of the
+// bottom camera for 8 s, WHEN the pad then leaves the view for 10 s (a recovery), THEN the
+// estimate of the pad relative to the drone drifts far less with the bias learnt than without.
+double drift_after_blackout(double bias_prior_mps) {
+  SimParams p;
+  p.seed = 11;
+  p.render_frames = false;
+  p.start.p_world_m = {0.1, -0.1, 1.0};
+  p.start.flight_state = FlightState::kHovering;
+  p.start.on_ground = false;
+  p.sensors.velocity_bias_std_mps = 0.05;
+  p.sensors.velocity_scale_error_std = 0.0;
+  Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
+  EkfParams ep;
+  ep.flow_bias_initial_mps = bias_prior_mps;
+  Ekf ekf(ep);
+  const CameraMount bottom = ardrone_mount(CameraId::kBottom);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  Eigen::Vector3d err_at_blackout = Eigen::Vector3d::Zero();
+  for (int cycle = 0; cycle < 600; ++cycle) {  // 18 s
+    const double t = cycle * 0.03;
+    DroneCommand u{0.15 * std::sin(t * 0.7), 0.15 * std::sin(t * 0.5), 0.0, 0.0, false};
+    sim.set_command(u);
+    ekf.add_command(sim.now_ns(), u);
+    auto in = sim.spin(ms_to_ns(30));
+    for (const auto& m : in.navdata) ekf.add_navdata(m);
+    if (t < 8.0 && cycle % 2 == 0) {
+      Eigen::Vector3d p_cam = sim.T_world_cam(CameraId::kBottom).inverse() * kPadWorld;
+      p_cam += 0.005 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      ekf.add_pad_observation(sim.now_ns(), sim.now_ns(), bottom, p_cam);
+    }
+    ekf.advance(sim.now_ns());
+    const EkfEstimate e = ekf.estimate(sim.now_ns());
+    const Eigen::Vector3d err = e.pad_rel_world() - (kPadWorld - sim.truth().p_world_m);
+    if (cycle == 280) err_at_blackout = err;  // 8.4 s: the last observation is fused
+    if (cycle == 599) return (err - err_at_blackout).head<2>().norm();
+  }
+  return -1;
+}
+
+TEST(Ekf, LearnsTheFlowBiasWhileThePadIsInView) {
+  const double learnt = drift_after_blackout(0.03);
+  const double unmodelled = drift_after_blackout(1e-4);
+  std::printf("drift over 10 s without the pad: bias learnt %.3f m, bias not modelled %.3f m\n", learnt,
+              unmodelled);
+  ASSERT_GT(unmodelled, 0.1) << "this seed's flow bias is too small to test anything";
+  EXPECT_LT(learnt, 0.3 * unmodelled);
+}
+
 TEST(Ekf, GatesOutlierPadObservations) {
   SimParams p;
   p.render_frames = false;

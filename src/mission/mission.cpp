@@ -146,7 +146,7 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
     smoothed_error_m_ += a * ((e.pad_known ? bottom_camera_error(e) : 1.0) - smoothed_error_m_);
     smoothed_speed_mps_ += a * (speed - smoothed_speed_mps_);
   }
-  const bool pad_trusted = e.pad_known && std::sqrt(e.pad_cov.trace()) < params_.max_pad_sigma_m &&
+  const bool pad_trusted = e.pad_known && std::sqrt(e.pad_rel_cov.trace()) < params_.max_pad_sigma_m &&
                            e.pad_rel_world().head<2>().norm() < params_.max_pad_distance_m;
 
   switch (state_) {

@@ -36,6 +36,7 @@ struct Harness {
     in.estimate.pad_known = true;
     in.estimate.pad_world_m = {1.2, 0.0, 0.14};
     in.estimate.pad_cov = Eigen::Matrix3d::Identity() * 0.02 * 0.02;
+    in.estimate.pad_rel_cov = in.estimate.pad_cov;
   }
   PadSighting front_sighting(const Eigen::Vector3d& p_cam = {0.0, 0.36, 1.0}) const {
     return {t, CameraId::kFront, p_cam, 0.9, 1.2};

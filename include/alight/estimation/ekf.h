@@ -16,7 +16,10 @@
 // arrives older than the base is dropped and counted.
 //
 // State (constexpr index table below): position, velocity (world), roll, pitch, yaw, yaw rate,
-// and the landpad's centre in the world (a landmark, initialised from its first observation).
+// the landpad's centre in the world (a landmark, initialised from its first observation), and
+// the bias of the optical-flow velocities (body frame; a per-flight constant on the AR.Drone,
+// observable whenever the pad or the SLAM pins the position, so that the drift it causes stops
+// once it is learnt, e.g. while the pad is out of view during a recovery).
 
 #include <Eigen/Core>
 #include <array>
@@ -41,7 +44,8 @@ constexpr int kPitch = 7;    ///< rad (positive nose down)
 constexpr int kYaw = 8;      ///< rad (CCW)
 constexpr int kYawRate = 9;  ///< rad/s
 constexpr int kPad = 10;     ///< pad centre x, y, z (world, m)
-constexpr int kSize = 13;
+constexpr int kFlowBias = 13;  ///< optical-flow velocity bias, body x (forward), y (left), m/s
+constexpr int kSize = 15;
 }  // namespace ekf_index
 
 using EkfVector = Eigen::Matrix<double, ekf_index::kSize, 1>;
@@ -72,6 +76,8 @@ struct EkfParams {
   double attitude_noise_rad = 0.05;
   double yaw_rate_noise_radps2 = 0.3;
   double pad_drift_m = 0.0;           ///< the pad does not move
+  double flow_bias_walk_mps = 0.002;  ///< random walk of the flow bias, m/s per sqrt(s)
+  double flow_bias_initial_mps = 0.03;  ///< prior std of the flow bias (per axis)
   // Measurement noise (std).
   double attitude_meas_rad = deg2rad(0.3);
   double yaw_meas_rad = deg2rad(1.0);
@@ -103,6 +109,10 @@ struct EkfEstimate {
   Eigen::Vector3d pad_world_m = Eigen::Vector3d::Zero();
   Eigen::Matrix3d pad_cov = Eigen::Matrix3d::Identity();
   Eigen::Matrix3d pos_cov = Eigen::Matrix3d::Identity();
+  /// Covariance of pad - p (what the mission flies by; the absolute pad and drone positions may
+  /// both be uncertain while their difference is well known).
+  Eigen::Matrix3d pad_rel_cov = Eigen::Matrix3d::Identity();
+  Eigen::Vector2d flow_bias_body_mps = Eigen::Vector2d::Zero();  ///< estimated, body x/y
   double ground_offset_m = 0.0;  ///< height of what is below (floor 0, box top)
   /// The pad centre relative to the drone's body centre, world axes (pad - p).
   Eigen::Vector3d pad_rel_world() const { return pad_world_m - p_world_m; }

@@ -120,7 +120,7 @@ struct MissionParams {
   /// one before (the estimate may keep drifting while the pad is out of view).
   int recover_search_rings = 2;
   double max_pad_distance_m = 6.0;    ///< farther estimates are not trusted
-  double max_pad_sigma_m = 0.25;      ///< landmark std above this is not trusted
+  double max_pad_sigma_m = 0.25;      ///< std of the pad relative to the drone above this is not trusted
   double mission_timeout_s = 120.0;
   ArdroneMountParams mount;
   ControllerParams control;
