@@ -79,7 +79,11 @@ int run_eval_land(const EvalLandArgs& a) {
                         {"aborts", aborts},
                         {"off_pad_unreported", s.off_pad_unreported},
                         {"max_cycle_ms", round_to(s.max_cycle_ms, 2)},
+                        {"max_cycle_cpu_ms", round_to(s.max_cycle_cpu_ms, 2)},
                         {"cycles_over_deadline", s.cycles_over_deadline},
+                        {"perception_ms_median", round_to(s.perception_ms_median, 2)},
+                        {"perception_ms_max", round_to(s.perception_ms_max, 2)},
+                        {"perception_frames_dropped", s.perception_frames_dropped},
                         {"wall_s", round_to(s.wall_s, 1)}};
     fmt::print("{}\n", j.dump());
   } else {
@@ -99,8 +103,10 @@ int run_eval_land(const EvalLandArgs& a) {
       fmt::print("  SLAM                   {:.1f} % of forward frames fused, {:.1f} % lost, slowest frame {:.1f} ms\n",
                  100 * s.slam_fused_share, 100 * s.slam_lost_share, s.slam_max_ms);
     fmt::print("  time to land           mean {:.1f} s\n", s.time_to_land_mean_s);
-    fmt::print("  control loop           slowest cycle {:.1f} ms, {} cycles over 30 ms\n", s.max_cycle_ms,
-               s.cycles_over_deadline);
+    fmt::print("  control loop           slowest cycle {:.1f} ms wall-clock ({:.1f} ms of CPU), {} cycles over 30 ms\n",
+               s.max_cycle_ms, s.max_cycle_cpu_ms, s.cycles_over_deadline);
+    fmt::print("  perception thread      {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
+               s.perception_ms_median, s.perception_ms_max, s.perception_frames_dropped);
     fmt::print("  off the pad, unreported {}\n", s.off_pad_unreported);
     fmt::print("  aborts                 {}\n", s.aborted);
     for (const auto& r : s.per_run)

@@ -184,6 +184,8 @@ int run_land(const LandArgs& a) {
                               {"aborted", r.aborted}, {"abort_reason", r.abort_reason},
                               {"travel_distance_m", r.outcome.travel_distance_m},
                               {"max_cycle_ms", r.outcome.max_cycle_ms},
+                              {"max_cycle_cpu_ms", r.outcome.max_cycle_cpu_ms},
+                              {"perception_ms_median", r.outcome.perception_ms_median},
                               {"cycles_over_deadline", r.outcome.cycles_over_deadline}, {"seed", a.seed}};
     std::ofstream(report.dir / "summary.json") << summary.dump(2) << "\n";
   }
@@ -205,8 +207,7 @@ int run_land(const LandArgs& a) {
       fmt::print("ABORTED after {:.1f} s: {}\n", r.duration_s, r.abort_reason);
     if (r.approach_error_m >= 0) fmt::print("approach ended {:.1f} cm from the pad (before centring); d_t was {:.2f} m\n",
                                             100.0 * r.approach_error_m, r.outcome.travel_distance_m);
-    fmt::print("control loop: {} cycles, slowest {:.1f} ms, {} over the 30 ms deadline\n", r.outcome.cycles,
-               r.outcome.max_cycle_ms, r.outcome.cycles_over_deadline);
+    print_loop_summary(r.outcome);
     print_slam_summary(r.outcome);
     if (recording) fmt::print("recording: {}\n", fs::absolute(recording->dir()).string());
     if (write_report) fmt::print("report: {}\n", report_dir);

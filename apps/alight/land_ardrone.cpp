@@ -47,6 +47,13 @@ void print_slam_summary(const RunOutcome& out) {
              st.keyframes, st.map_points, st.relocalisations, out.slam_max_ms);
 }
 
+void print_loop_summary(const RunOutcome& out) {
+  fmt::print("control loop: {} cycles, slowest {:.1f} ms wall-clock ({:.1f} ms of CPU), {} over the 30 ms deadline\n",
+             out.cycles, out.max_cycle_ms, out.max_cycle_cpu_ms, out.cycles_over_deadline);
+  fmt::print("perception thread: {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
+             out.perception_ms_median, out.perception_ms_max, out.perception_frames_dropped);
+}
+
 int run_land_ardrone(const LandArdroneArgs& a) {
   auto address = ardrone::parse_drone_url(a.url);
   if (!address) return fail("--drone " + address.error());
@@ -130,10 +137,8 @@ int run_land_ardrone(const LandArdroneArgs& a) {
       fmt::print("LANDED in {:.1f} s; the pad was never located\n", duration_s);
     else
       fmt::print("ABORTED after {:.1f} s: {}\n", duration_s, out.abort_reason);
-    fmt::print(
-        "control loop: {} cycles, slowest {:.1f} ms, {} over the 30 ms deadline; {} frames, {} "
-        "with the pad\n",
-        out.cycles, out.max_cycle_ms, out.cycles_over_deadline, out.frames, out.frames_with_pad);
+    print_loop_summary(out);
+    fmt::print("{} frames, {} with the pad\n", out.frames, out.frames_with_pad);
     print_slam_summary(out);
     fmt::print(
         "link: {} navdata accepted ({} duplicate, {} stale, {} bad checksum, {} foreign), delay "

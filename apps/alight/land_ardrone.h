@@ -16,6 +16,8 @@ struct LandArdroneArgs {
 
 /// One line on the SLAM of a finished flight (nothing when it was off).
 void print_slam_summary(const RunOutcome& out);
+/// Two lines on the control loop's deadline and the perception thread of a finished flight.
+void print_loop_summary(const RunOutcome& out);
 
 /// Returns the process exit code: 0 landed, 2 aborted, 3 landed but not (believed) on the pad,
 /// 1 unusable input or drone not reachable.

@@ -1,6 +1,11 @@
 #include "alight/mission/runner.h"
 
+#include <time.h>
+
 #include <chrono>
+
+#include "alight/core/stats.h"
+#include "alight/mission/perception_pipeline.h"
 
 namespace alight {
 
@@ -30,28 +35,39 @@ EulerRpy MissionRunner::attitude_at(TimeNs t) const {
   return best;
 }
 
-void MissionRunner::track_slam(const VideoFrame& f, RunOutcome& out) {
-  // The estimator's body pose at the frame's capture time anchors the map at its initialisation.
-  const EkfEstimate at_capture = ekf_.estimate(f.t_capture_ns);
-  Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
-  prior.linear() = rotation_from_rpy(at_capture.attitude_rad);
-  prior.translation() = at_capture.p_world_m;
-  const slam::SlamOutput so = slam_->track(f, prior);
+void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
   ++out.slam_frames;
   out.slam_max_ms = std::max(out.slam_max_ms, so.tracking_ms);
   if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
   const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
   if (!tracking || !so.metric) return;  // lost or no scale yet: the filter runs on navdata alone
-  ekf_.add_visual_position(f.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
+  ekf_.add_visual_position(so.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
   ++out.slam_fused;
 }
 
+namespace {
+// CPU time of the calling thread (what the cycle itself costs, whatever else runs), ms.
+double thread_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return 1e3 * static_cast<double>(ts.tv_sec) + 1e-6 * static_cast<double>(ts.tv_nsec);
+}
+}  // namespace
+
 RunOutcome MissionRunner::run() {
   using Clock = std::chrono::steady_clock;
+  using Ms = std::chrono::duration<double, std::milli>;
   RunOutcome out;
   mission_.on_transition = [this](const MissionTransition& tr) {
     if (on_transition) on_transition(tr);
   };
+  PerceptionPipelineParams pp;
+  pp.lockstep = drone_.lockstep();
+  auto pipeline = std::make_unique<PerceptionPipeline>(front_, bottom_, slam_.get(), pp);
+  if (on_frame)
+    pipeline->on_result = [this](const PerceptionResult& r, const PadDetector& det) {
+      on_frame({&r.frame, &r.detect, &det, r.mission_state});
+    };
   const TimeNs period = ms_to_ns(params_.control_period_ms);
   out.t_start_ns = drone_.now_ns();
   FlightState flight_state = FlightState::kLanded;
@@ -60,16 +76,16 @@ RunOutcome MissionRunner::run() {
   CameraId streaming = drone_.selected_camera();
   TimeNs last_frame_capture = -1;
   bool link_lost = false;
-  DroneCommand last_command = DroneCommand::hover_in_place();
 
   while (true) {
     DroneInputs in = drone_.spin(period);
     const auto t_wall0 = Clock::now();
-    double callback_ms = 0.0;
-    if (on_inputs) {  // observers do not count toward the control deadline
+    double excluded_ms = 0.0;  // observers and the lockstep wait do not count toward the deadline
+    if (on_inputs) {
       on_inputs(in);
-      callback_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_wall0).count();
+      excluded_ms += Ms(Clock::now() - t_wall0).count();
     }
+    const double cpu0_ms = thread_cpu_ms();
     const TimeNs now = drone_.now_ns();
     link_lost |= in.link_lost;
     for (const auto& m : in.navdata) {
@@ -78,39 +94,50 @@ RunOutcome MissionRunner::run() {
       battery = m.battery_percent;
       navdata_seen = true;
       attitude_history_.emplace_back(m.t_capture_ns, m.attitude_rad);
-      if (slam_) slam_->add_navdata(m);
     }
     while (attitude_history_.size() > 200) attitude_history_.pop_front();
+    pipeline->submit_navdata(in.navdata);
 
-    // Perception on every frame that arrived; the best verified pad of each frame is a sighting.
-    std::vector<PadSighting> sightings;
-    for (const auto& f : in.frames) {
+    // What the perception thread finished (lockstep: everything submitted in earlier cycles).
+    const auto t_wait0 = Clock::now();
+    const std::vector<PerceptionResult> results = pipeline->collect();
+    if (pp.lockstep) excluded_ms += Ms(Clock::now() - t_wait0).count();
+    // The frames that arrived go to the perception thread now; their results (pad sightings,
+    // SLAM positions) come back in a later cycle, with their capture times.
+    for (auto& f : in.frames) {
       ++out.frames;
       streaming = f.camera;
       last_frame_capture = f.t_capture_ns;
-      if (slam_ && f.camera == CameraId::kFront && ekf_.initialized()) track_slam(f, out);
-      PadDetector& det = f.camera == CameraId::kFront ? front_ : bottom_;
-      DetectContext ctx;
-      ctx.attitude = attitude_at(f.t_capture_ns);
-      const DetectResult r = det.detect(f.image, ctx);
-      if (on_frame) {  // observers (reports) do not count toward the control deadline
-        const auto t_cb = Clock::now();
-        on_frame({&f, &r, &det, mission_.state()});
-        callback_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_cb).count();
+      PerceptionJob job;
+      job.attitude_at_capture = attitude_at(f.t_capture_ns);
+      job.mission_state = mission_.state();
+      if (slam_ && f.camera == CameraId::kFront && ekf_.initialized()) {
+        // The estimator's body pose at the capture time anchors the map at its initialisation.
+        const EkfEstimate at_capture = ekf_.estimate(f.t_capture_ns);
+        Eigen::Isometry3d prior = Eigen::Isometry3d::Identity();
+        prior.linear() = rotation_from_rpy(at_capture.attitude_rad);
+        prior.translation() = at_capture.p_world_m;
+        job.prior_T_odom_body = prior;
       }
-      if (r.detections.empty()) continue;
-      const PadDetection& d = r.detections.front();
+      job.frame = std::move(f);
+      pipeline->submit(std::move(job), now);
+    }
+
+    // The best verified pad of each frame is a sighting.
+    std::vector<PadSighting> sightings;
+    for (const auto& r : results) {
+      if (r.slam) fuse_slam(*r.slam, out);
+      if (r.detect.detections.empty()) continue;
+      const PadDetection& d = r.detect.detections.front();
       if (d.match_score < params_.min_match_score) continue;
       ++out.frames_with_pad;
       PadSighting s;
-      s.t_capture_ns = f.t_capture_ns;
-      s.camera = f.camera;
+      s.t_capture_ns = r.frame.t_capture_ns;
+      s.camera = r.frame.camera;
       s.p_pad_in_cam = d.center_cam_m;
       s.match_score = d.match_score;
       s.travel_distance_m = d.travel ? d.travel->travel_distance_m : 0.0;
-      sightings.push_back(s);
-      // Fused after the mission step (which may reset the landmark first), see below.
-      (void)f;
+      sightings.push_back(s);  // fused after the mission step (which may reset the landmark first)
     }
 
     MissionInputs mi;
@@ -135,11 +162,10 @@ RunOutcome MissionRunner::run() {
     drone_.set_command(mo.command);
     ekf_.add_command(now, mo.command);
     ekf_.advance(now);
-    last_command = mo.command;
 
-    const double cycle_ms =
-        std::chrono::duration<double, std::milli>(Clock::now() - t_wall0).count() - callback_ms;
+    const double cycle_ms = Ms(Clock::now() - t_wall0).count() - excluded_ms;
     out.max_cycle_ms = std::max(out.max_cycle_ms, cycle_ms);
+    out.max_cycle_cpu_ms = std::max(out.max_cycle_cpu_ms, thread_cpu_ms() - cpu0_ms);
     ++out.cycles;
     if (cycle_ms > params_.control_period_ms) ++out.cycles_over_deadline;
     if (on_cycle) {
@@ -155,6 +181,11 @@ RunOutcome MissionRunner::run() {
     }
     if (mo.done || ns_to_s(now - out.t_start_ns) > params_.max_duration_s) break;
   }
+  const PerceptionStats ps = pipeline->stats();
+  pipeline.reset();  // joins the worker: the SLAM is ours again
+  out.perception_frames_dropped = ps.frames_dropped;
+  out.perception_ms_max = ps.processing_ms_max;
+  out.perception_ms_median = median(ps.processing_ms);
   out.t_end_ns = drone_.now_ns();
   out.landed = mission_.state() == MissionState::kLanded;
   out.aborted = mission_.aborted() || !out.landed;
@@ -166,7 +197,6 @@ RunOutcome MissionRunner::run() {
   out.transitions = mission_.transitions();
   out.ekf_stats = ekf_.stats();
   if (slam_) out.slam_stats = slam_->stats();
-  (void)last_command;
   return out;
 }
 

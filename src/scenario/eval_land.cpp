@@ -9,6 +9,8 @@
 #include <random>
 #include <thread>
 
+#include "alight/core/stats.h"
+
 namespace alight {
 
 Result<Envelope> parse_envelope(const std::string& s) {
@@ -137,7 +139,7 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   for (int t = 0; t < std::max(1, p.threads); ++t) pool.emplace_back(worker);
   for (auto& t : pool) t.join();
 
-  std::vector<double> errors, approach, approach_navdata_only;
+  std::vector<double> errors, approach, approach_navdata_only, perception_medians;
   double time_sum = 0;
   int success = 0, success_navdata_only = 0;
   long slam_frames = 0, slam_fused = 0, slam_lost = 0;
@@ -160,8 +162,13 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     if (res.aborted) ++sum.aborted;
     if (res.touched_down_off_pad && !res.aborted) ++sum.off_pad_unreported;
     sum.max_cycle_ms = std::max(sum.max_cycle_ms, res.outcome.max_cycle_ms);
+    sum.max_cycle_cpu_ms = std::max(sum.max_cycle_cpu_ms, res.outcome.max_cycle_cpu_ms);
     sum.cycles_over_deadline += res.outcome.cycles_over_deadline;
+    perception_medians.push_back(res.outcome.perception_ms_median);
+    sum.perception_ms_max = std::max(sum.perception_ms_max, res.outcome.perception_ms_max);
+    sum.perception_frames_dropped += res.outcome.perception_frames_dropped;
   }
+  sum.perception_ms_median = median(perception_medians);
   sum.success_rate = p.runs > 0 ? static_cast<double>(success) / p.runs : 0.0;
   if (!errors.empty()) {
     double m = 0;

@@ -37,6 +37,9 @@ class Drone {
   /// Advances to now + dt (the simulator steps in lockstep, a real link waits) and returns
   /// what arrived meanwhile.
   virtual DroneInputs spin(TimeNs dt_ns) = 0;
+  /// True when time only moves inside spin() (the simulator): the loop may then wait for its own
+  /// work without the drone noticing. A real link is never lockstep.
+  virtual bool lockstep() const { return false; }
 };
 
 }  // namespace alight

@@ -31,6 +31,7 @@ class LinkGuard final : public Drone {
   void emergency() override { d_.emergency(); }
   void select_camera(CameraId id) override { d_.select_camera(id); }
   CameraId selected_camera() const override { return d_.selected_camera(); }
+  bool lockstep() const override { return d_.lockstep(); }
   /// Forwards; throws LinkGone once the link has been lost for longer than give_up_ns.
   DroneInputs spin(TimeNs dt_ns) override;
 

@@ -1,9 +1,9 @@
 #pragma once
 // Flies the mission on a Drone (the simulator or a real AR.Drone 2.0, the same code path):
-// every control period it spins the drone, feeds navdata to the estimator, runs the landpad
-// pipeline on the frames that arrived, fuses the sightings at their capture time, predicts the
-// state to now + control delay, steps the mission and sends its command. Forward frames also go
-// through the monocular SLAM, whose metric positions the estimator fuses at their capture time.
+// every control period it spins the drone, feeds navdata to the estimator, hands the frames that
+// arrived to the perception thread (landpad pipeline; forward frames also through the monocular
+// SLAM), fuses the sightings and metric SLAM positions that thread has finished at their capture
+// times, predicts the state to now + control delay, steps the mission and sends its command.
 
 #include <functional>
 #include <memory>
@@ -37,7 +37,7 @@ struct CycleRecord {
   EkfEstimate estimate;
   Setpoint setpoint;
   DroneCommand command;
-  double cycle_ms = 0.0;  ///< wall-clock processing time of this cycle
+  double cycle_ms = 0.0;  ///< wall-clock time from inputs to command (perception excluded)
   int sightings = 0;
 };
 
@@ -58,8 +58,16 @@ struct RunOutcome {
   double travel_distance_m = 0.0;
   std::vector<MissionTransition> transitions;
   EkfStats ekf_stats;
+  /// Control cycles: wall-clock time from the drone's inputs to the command sent (perception runs
+  /// on its own thread and does not count; see mission/perception_pipeline.h).
   double max_cycle_ms = 0.0;
+  /// The same cycles' CPU time on the control thread: the work itself, without the waits for a
+  /// core that a loaded machine adds to the wall-clock time.
+  double max_cycle_cpu_ms = 0.0;
   int cycles = 0, cycles_over_deadline = 0;
+  /// Perception thread: wall-clock time per frame (detection + SLAM), frames dropped behind.
+  double perception_ms_median = 0.0, perception_ms_max = 0.0;
+  int perception_frames_dropped = 0;
   int frames = 0, frames_with_pad = 0;
   /// SLAM: forward frames tracked, frames whose position was fused, lost frames, slowest frame.
   int slam_frames = 0, slam_fused = 0, slam_lost = 0;
@@ -73,6 +81,8 @@ class MissionRunner {
   MissionRunner(Drone& drone, const CameraInfo& front, const CameraInfo& bottom, RunnerParams params);
 
   /// Callbacks (all optional): every cycle, every processed frame, every transition, the raw inputs.
+  /// on_frame runs on the perception thread (mission/perception_pipeline.h), the others on the
+  /// control thread.
   std::function<void(const CycleRecord&)> on_cycle;
   std::function<void(const FrameRecord&)> on_frame;
   std::function<void(const MissionTransition&)> on_transition;
@@ -86,7 +96,8 @@ class MissionRunner {
 
  private:
   EulerRpy attitude_at(TimeNs t_ns) const;
-  void track_slam(const VideoFrame& f, RunOutcome& out);
+  /// Fuses a SLAM position into the estimator when it is tracking with a metric scale.
+  void fuse_slam(const slam::SlamOutput& so, RunOutcome& out);
 
   Drone& drone_;
   RunnerParams params_;

@@ -57,8 +57,12 @@ struct EvalLandSummary {
   double slam_fused_share = 0, slam_lost_share = 0, slam_max_ms = 0;
   int aborted = 0;
   int off_pad_unreported = 0;  ///< on the ground off the pad without having said so
-  double max_cycle_ms = 0;
+  double max_cycle_ms = 0, max_cycle_cpu_ms = 0;
   int cycles_over_deadline = 0;
+  /// Perception thread: median over the flights of the median time per frame, slowest frame,
+  /// frames dropped behind (a real-time link only; lockstep never drops).
+  double perception_ms_median = 0, perception_ms_max = 0;
+  int perception_frames_dropped = 0;
   double wall_s = 0;
   std::vector<EvalRun> per_run;  ///< in seed order
 };

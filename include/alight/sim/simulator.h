@@ -91,6 +91,7 @@ class Simulator final : public Drone {
   void select_camera(CameraId id) override;
   CameraId selected_camera() const override { return requested_camera_; }
   DroneInputs spin(TimeNs dt_ns) override;
+  bool lockstep() const override { return true; }
 
   /// Ground truth, for evaluation code only.
   const TrueDroneState& truth() const { return model_.state(); }
