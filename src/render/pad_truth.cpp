@@ -5,6 +5,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "alight/core/conic.h"
 #include "alight/core/pad_yaw.h"
 
 namespace alight::render {
@@ -13,31 +14,10 @@ Eigen::Vector3d forward_in_cam(CameraId id) {
   return id == CameraId::kFront ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(0, -1, 0);
 }
 
-std::optional<ImageEllipse> ellipse_from_conic(const Eigen::Matrix3d& C0) {
-  const Eigen::Matrix3d C = 0.5 * (C0 + C0.transpose());
-  const Eigen::Matrix2d M = C.topLeftCorner<2, 2>();
-  const Eigen::Vector2d b = C.topRightCorner<2, 1>();
-  if (M.determinant() <= 0) return std::nullopt;  // not an ellipse (hyperbola / parabola)
-  const Eigen::Vector2d x0 = -M.ldlt().solve(b);
-  const double k = C(2, 2) + b.dot(x0);  // value at the centre
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> es(M);
-  const Eigen::Vector2d lam = es.eigenvalues();  // ascending
-  // (x - x0)^T M (x - x0) = -k: semi-axis along eigenvector i is sqrt(-k / lam_i).
-  const double s0 = -k / lam(0), s1 = -k / lam(1);
-  if (!(s0 > 0) || !(s1 > 0)) return std::nullopt;  // imaginary ellipse
-  ImageEllipse e;
-  e.cx = x0.x();
-  e.cy = x0.y();
-  // |lam(0)| <= |lam(1)| when both have the same sign; the larger axis has the smaller |lam|.
-  const bool first_major = std::abs(lam(0)) <= std::abs(lam(1));
-  const Eigen::Vector2d va = es.eigenvectors().col(first_major ? 0 : 1);
-  e.a = std::sqrt(first_major ? s0 : s1);
-  e.b = std::sqrt(first_major ? s1 : s0);
-  double th = rad2deg(std::atan2(va.y(), va.x()));
-  while (th <= -90.0) th += 180.0;
-  while (th > 90.0) th -= 180.0;
-  e.theta_deg = th;
-  return e;
+std::optional<ImageEllipse> ellipse_from_conic(const Eigen::Matrix3d& C) {
+  const std::optional<EllipseGeometry> g = alight::ellipse_from_conic(C);
+  if (!g) return std::nullopt;
+  return ImageEllipse{g->cx, g->cy, g->a, g->b, rad2deg(g->theta)};
 }
 
 PadTruth pad_truth(const Scene& scene, const CameraInfo& cam, const Eigen::Isometry3d& T_world_cam,

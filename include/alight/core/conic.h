@@ -1,14 +1,33 @@
-#include "alight/pose/conic.h"
+#pragma once
+// Image conics (paper eqs. 1-3): x^T C x = 0 with x = [u v 1]^T in pixels; the one conversion
+// between a conic matrix and an ellipse's geometric parameters that every module uses (the
+// detector's ElliFit, the pose, the renderer's ground truth).
+//
+// An ellipse is given by its centre (cx, cy), semi-axes a >= b (pixels) and theta (radians), the
+// angle of the a axis from the image x axis toward y (OpenCV's convention).
 
+#include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <cmath>
+#include <optional>
 
 #include "alight/core/rotation.h"
 
 namespace alight {
 
-Eigen::Matrix3d conic_from_ellipse(const EllipseGeometry& e) {
+/// Geometric parameters of an image ellipse (pixels, radians).
+struct EllipseGeometry {
+  double cx = 0.0;
+  double cy = 0.0;
+  double a = 0.0;      ///< semi-major axis, px
+  double b = 0.0;      ///< semi-minor axis, px (b <= a)
+  double theta = 0.0;  ///< angle of the a axis from image x toward y, rad, in (-pi/2, pi/2]
+};
+
+/// The conic matrix of an ellipse (eq. 3): C = M^T diag(1/a^2, 1/b^2, -1) M, M the rigid map from
+/// pixels to the ellipse's own axes; x^T C x < 0 inside the ellipse. Precondition: a >= b > 0.
+inline Eigen::Matrix3d conic_from_ellipse(const EllipseGeometry& e) {
   // M maps a pixel to the ellipse frame: (u', v') = R(-theta) (u - cx, v - cy).
   const double c = std::cos(e.theta), s = std::sin(e.theta);
   Eigen::Matrix3d M;
@@ -19,7 +38,10 @@ Eigen::Matrix3d conic_from_ellipse(const EllipseGeometry& e) {
   return M.transpose() * d.asDiagonal() * M;
 }
 
-std::optional<EllipseGeometry> ellipse_from_conic(const Eigen::Matrix3d& C_in) {
+/// The ellipse of a conic matrix, or nothing if C is not a real, non-degenerate ellipse (a
+/// hyperbola, a parabola, a pair of lines, an imaginary ellipse, non-finite entries).
+/// The overall scale and sign of C do not matter.
+inline std::optional<EllipseGeometry> ellipse_from_conic(const Eigen::Matrix3d& C_in) {
   if (!C_in.allFinite()) return std::nullopt;
   const double norm = C_in.norm();
   if (!(norm > 0.0)) return std::nullopt;
