@@ -5,6 +5,7 @@ add_library(alight::core ALIAS alight_core)
 target_include_directories(alight_core INTERFACE $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
 target_link_libraries(alight_core INTERFACE Eigen3::Eigen fmt::fmt)
 target_compile_features(alight_core INTERFACE cxx_std_20)
+add_subdirectory(core)
 
 # In dependency order.
 set(ALIGHT_MODULES camera render ellipse pose landpad perception drone sim estimation slam control mission scenario report ardrone ardrone_sim)

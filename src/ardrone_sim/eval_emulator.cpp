@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "alight/ardrone/driver.h"
+#include "alight/core/stats.h"
 #include "alight/ardrone_sim/emulator.h"
 #include "alight/drone/link_guard.h"
 #include "alight/sim/rendered_scene.h"
@@ -38,20 +39,9 @@ LandingPathSummary summarise(const std::vector<bool>& on_pad, const std::vector<
   s.off_pad_unreported = off_pad_unreported;
   const auto n_on_pad = std::count(on_pad.begin(), on_pad.end(), true);
   s.success_rate = runs > 0 ? static_cast<double>(n_on_pad) / runs : 0.0;
-  if (errors_on_pad.empty()) return s;
-  const double n = static_cast<double>(errors_on_pad.size());
-  double m = 0;
-  for (double e : errors_on_pad) m += e;
-  m /= n;
-  double v = 0;
-  for (double e : errors_on_pad) v += (e - m) * (e - m);
-  s.landing_error_mean_m = m;
-  s.landing_error_std_m = errors_on_pad.size() > 1 ? std::sqrt(v / (n - 1)) : 0.0;
-  std::vector<double> sorted = errors_on_pad;
-  std::sort(sorted.begin(), sorted.end());
-  // The same p95 as eval_land: the ceil(0.95 n)-th smallest.
-  const auto k = static_cast<std::size_t>(std::ceil(0.95 * n));
-  s.landing_error_p95_m = sorted[std::min(sorted.size(), std::max<std::size_t>(k, 1)) - 1];
+  s.landing_error_mean_m = mean(errors_on_pad);
+  s.landing_error_std_m = sample_std(errors_on_pad);
+  s.landing_error_p95_m = nearest_rank_quantile(errors_on_pad, 0.95);  // as eval_land reports it
   return s;
 }
 
@@ -266,11 +256,7 @@ EvalEmulatorSummary eval_emulator(const SimLandingConfig& base, const EvalEmulat
   sum.emulator = summarise(b_on_pad, b_errors, b_aborted, b_unreported, params.runs);
   sum.emulator.failed_to_run = b_failed;
   sum.both_on_pad = static_cast<int>(differences.size());
-  if (!differences.empty()) {
-    double m = 0;
-    for (double d : differences) m += d;
-    sum.error_difference_mean_m = m / static_cast<double>(differences.size());
-  }
+  if (!differences.empty()) sum.error_difference_mean_m = mean(differences);
   sum.wall_s = std::chrono::duration<double>(Clock::now() - t0).count();
   return sum;
 }

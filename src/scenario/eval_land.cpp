@@ -171,24 +171,12 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   sum.perception_ms_median = median(perception_medians);
   sum.success_rate = p.runs > 0 ? static_cast<double>(success) / p.runs : 0.0;
   if (!errors.empty()) {
-    double m = 0;
-    for (double e : errors) m += e;
-    m /= static_cast<double>(errors.size());
-    double v = 0;
-    for (double e : errors) v += (e - m) * (e - m);
-    sum.landing_error_mean_m = m;
-    sum.landing_error_std_m = errors.size() > 1 ? std::sqrt(v / static_cast<double>(errors.size() - 1)) : 0.0;
-    std::vector<double> sorted = errors;
-    std::sort(sorted.begin(), sorted.end());
-    sum.landing_error_p95_m = sorted[std::min(sorted.size() - 1, static_cast<std::size_t>(std::ceil(0.95 * static_cast<double>(sorted.size()))) - 1)];
-    sum.landing_error_max_m = sorted.back();
+    sum.landing_error_mean_m = mean(errors);
+    sum.landing_error_std_m = sample_std(errors);
+    sum.landing_error_p95_m = nearest_rank_quantile(errors, 0.95);
+    sum.landing_error_max_m = *std::max_element(errors.begin(), errors.end());
     sum.time_to_land_mean_s = time_sum / static_cast<double>(errors.size());
   }
-  const auto mean = [](const std::vector<double>& v) {
-    double m = 0;
-    for (double e : v) m += e;
-    return v.empty() ? 0.0 : m / static_cast<double>(v.size());
-  };
   sum.approach_error_mean_m = mean(approach);
   if (baseline) {
     sum.approach_error_navdata_only_mean_m = mean(approach_navdata_only);

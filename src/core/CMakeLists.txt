@@ -1,0 +1,1 @@
+alight_add_test(core_test SOURCES stats_test.cpp DEPS alight::core)
