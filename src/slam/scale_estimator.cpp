@@ -15,6 +15,7 @@ std::string ScaleParams::validate() const {
   if (!(outlier_k > 0)) return "scale: outlier_k must be positive";
   if (min_pairs < 1 || max_pairs < min_pairs) return "scale: need 1 <= min_pairs <= max_pairs";
   if (rounds < 1) return "scale: rounds must be >= 1";
+  if (!(recency_tau_s >= 0)) return "scale: recency_tau_s must be >= 0";
   return {};
 }
 
@@ -28,6 +29,22 @@ double weighted_residual(const ScalePair& p, double lambda, const ScaleParams& p
   const Eigen::Vector3d r = p.metric - lambda * p.visual;
   return std::sqrt(r.cwiseProduct(r).dot(weights(p, params)));
 }
+
+/// The value below which half the total weight lies (weights > 0); NaN if empty.
+double weighted_median(std::vector<std::pair<double, double>> value_weight) {
+  if (value_weight.empty()) return std::numeric_limits<double>::quiet_NaN();
+  std::sort(value_weight.begin(), value_weight.end());
+  double total = 0;
+  for (const auto& [v, w] : value_weight) total += w;
+  double acc = 0;
+  for (const auto& [v, w] : value_weight) {
+    acc += w;
+    if (acc >= 0.5 * total) return v;
+  }
+  return value_weight.back().first;
+}
+
+constexpr double kMinRecencyWeight = 1e-3;  ///< pairs weighing less are dropped
 
 }  // namespace
 
@@ -43,11 +60,26 @@ void ScaleEstimator::clear() {
 
 double ScaleEstimator::closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
                                    const ScaleParams& params) {
-  // The ML closed form (shared/ardrone2.md), each sum weighted per axis.
+  return closed_form(pairs, use, std::vector<double>(pairs.size(), 1.0), params);
+}
+
+std::vector<double> ScaleEstimator::recency_weights() const {
+  std::vector<double> r(pairs_.size(), 1.0);
+  if (params_.recency_tau_s <= 0 || pairs_.empty()) return r;
+  TimeNs newest = pairs_.front().t1_ns;
+  for (const auto& p : pairs_) newest = std::max(newest, p.t1_ns);
+  for (std::size_t i = 0; i < pairs_.size(); ++i)
+    r[i] = std::exp(-ns_to_s(newest - pairs_[i].t1_ns) / params_.recency_tau_s);
+  return r;
+}
+
+double ScaleEstimator::closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
+                                   const std::vector<double>& pair_weight, const ScaleParams& params) {
+  // The ML closed form (shared/ardrone2.md), each sum weighted per axis and per pair.
   double mm = 0, pp = 0, pm = 0;
   for (std::size_t i = 0; i < pairs.size(); ++i) {
     if (!use[i]) continue;
-    const Eigen::Vector3d w = weights(pairs[i], params);
+    const Eigen::Vector3d w = pair_weight[i] * weights(pairs[i], params);
     mm += pairs[i].metric.cwiseProduct(pairs[i].metric).dot(w);
     pp += pairs[i].visual.cwiseProduct(pairs[i].visual).dot(w);
     pm += pairs[i].visual.cwiseProduct(pairs[i].metric).dot(w);
@@ -65,6 +97,13 @@ bool ScaleEstimator::add(const ScalePair& pair) {
   if (!pair.visual.allFinite() || !pair.metric.allFinite()) return false;
   pairs_.push_back(pair);
   if (static_cast<int>(pairs_.size()) > params_.max_pairs) pairs_.erase(pairs_.begin());
+  if (params_.recency_tau_s > 0) {
+    const std::vector<double> r = recency_weights();
+    std::vector<ScalePair> kept;
+    for (std::size_t i = 0; i < pairs_.size(); ++i)
+      if (r[i] >= kMinRecencyWeight) kept.push_back(pairs_[i]);
+    pairs_.swap(kept);
+  }
   estimate();
   return true;
 }
@@ -75,48 +114,55 @@ void ScaleEstimator::estimate() {
     valid_ = false;
     return;
   }
-  // Robust start: the median of the per-pair least-squares ratios (p.m / p.p, weighted).
-  std::vector<double> ratios;
-  for (const auto& pr : pairs_) {
-    const Eigen::Vector3d w = weights(pr, params_);
-    const double pp = pr.visual.cwiseProduct(pr.visual).dot(w);
-    if (pp > 1e-12) ratios.push_back(pr.visual.cwiseProduct(pr.metric).dot(w) / pp);
+  const std::vector<double> rw = recency_weights();
+  // Robust start: the (recency-weighted) median of the per-pair least-squares ratios
+  // (p.m / p.p, axis-weighted).
+  std::vector<std::pair<double, double>> ratios;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector3d w = weights(pairs_[i], params_);
+    const double pp = pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
+    if (pp > 1e-12) ratios.emplace_back(pairs_[i].visual.cwiseProduct(pairs_[i].metric).dot(w) / pp, rw[i]);
   }
   std::vector<bool> use(n, false);
-  double lambda = median(ratios);
-  if (!std::isfinite(lambda) || lambda <= 0) lambda = closed_form(pairs_, std::vector<bool>(n, true), params_);
+  double lambda = weighted_median(ratios);
+  if (!std::isfinite(lambda) || lambda <= 0) lambda = closed_form(pairs_, std::vector<bool>(n, true), rw, params_);
   if (!std::isfinite(lambda) || lambda <= 0) {
     valid_ = false;
     return;
   }
   for (int round = 0; round < params_.rounds; ++round) {
-    std::vector<double> res(n);
-    for (std::size_t i = 0; i < n; ++i) res[i] = weighted_residual(pairs_[i], lambda, params_);
-    // Robust spread of the residuals of all pairs (1.4826 MAD about zero: residuals are >= 0).
-    const double sigma = 1.4826 * median(res);
+    std::vector<std::pair<double, double>> res(n);
+    for (std::size_t i = 0; i < n; ++i) res[i] = {weighted_residual(pairs_[i], lambda, params_), rw[i]};
+    // Robust spread of the residuals (1.4826 MAD about zero: residuals are >= 0), recency-weighted.
+    const double sigma = 1.4826 * weighted_median(res);
     const double limit = std::max(params_.outlier_k * sigma, params_.residual_floor_m);
     std::vector<bool> next(n);
-    for (std::size_t i = 0; i < n; ++i) next[i] = res[i] <= limit;
+    for (std::size_t i = 0; i < n; ++i) next[i] = res[i].first <= limit;
     if (std::count(next.begin(), next.end(), true) < params_.min_pairs) break;
-    const double l = closed_form(pairs_, next, params_);
+    const double l = closed_form(pairs_, next, rw, params_);
     if (!std::isfinite(l) || l <= 0) break;
     const bool same = next == use;
     use = next;
     lambda = l;
     if (same) break;
   }
-  // Relative std: residual spread of the inliers over the information sum |p|^2 (weighted).
-  double info = 0, r2 = 0;
+  // Relative std: residual spread of the inliers over the information sum |p|^2 (axis- and
+  // recency-weighted; the spread with the effective number of pairs (sum r)^2 / sum r^2).
+  double info = 0, r2 = 0, sw = 0, sw2 = 0;
   int k = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!use[i]) continue;
     const Eigen::Vector3d w = weights(pairs_[i], params_);
-    info += pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
+    info += rw[i] * pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
     const double r = weighted_residual(pairs_[i], lambda, params_);
-    r2 += r * r;
+    r2 += rw[i] * r * r;
+    sw += rw[i];
+    sw2 += rw[i] * rw[i];
     ++k;
   }
-  const double sigma_r = std::max(std::sqrt(r2 / std::max(1, k - 1)), params_.sigma_metric);
+  const double n_eff = sw2 > 0 ? sw * sw / sw2 : 0.0;
+  const double var_r = n_eff > 1.0 ? r2 / sw * n_eff / (n_eff - 1.0) : r2 / std::max(sw, 1e-12);
+  const double sigma_r = std::max(std::sqrt(var_r), params_.sigma_metric);
   scale_ = lambda;
   rel_std_ = info > 0 ? sigma_r / std::sqrt(info) / lambda : 1.0;
   inliers_ = k;

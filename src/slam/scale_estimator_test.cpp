@@ -120,5 +120,39 @@ TEST(NavdataOdometry, SonarStepOverTheBoxKeepsTheHeight) {
   EXPECT_NEAR(climb.latest().p_odom_m.z(), 1.5, 1e-6);
 }
 
+TEST(ScaleEstimator, RecencyWeightFollowsADriftingMapScale) {
+  // GIVEN 10 s of pairs (every 0.5 s) of a map at 2.0 m/unit, then 4 s at 2.3 m/unit (the map's
+  // scale drifted as it grew)
+  std::vector<ScalePair> pairs;
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01(0, 1);
+  for (int i = 0; i < 28; ++i) {
+    ScalePair p;
+    p.t0_ns = s_to_ns(0.5 * i);
+    p.t1_ns = s_to_ns(0.5 * (i + 1));
+    const double lambda = i < 20 ? 2.0 : 2.3;
+    p.metric = Eigen::Vector3d(0.2 * n01(rng), 0.2 * n01(rng), 0.1 + 0.05 * n01(rng));
+    p.visual = p.metric / lambda;
+    p.metric.z() += 0.004 * n01(rng);
+    pairs.push_back(p);
+  }
+  ScaleParams recent;
+  recent.recency_tau_s = 1.5;
+  ScaleParams whole = recent;
+  whole.recency_tau_s = 0.0;
+  ScaleEstimator a(recent), b(whole);
+  for (const auto& p : pairs) {
+    a.add(p);
+    b.add(p);
+  }
+  // THEN with the recency weight the estimate is the recent scale; one scale for all pairs
+  // stays near the old one (the new pairs are rejected as outliers or outweighed)
+  ASSERT_TRUE(a.valid() && b.valid());
+  EXPECT_NEAR(a.scale(), 2.3, 0.03);
+  EXPECT_LT(b.scale(), 2.15);
+  EXPECT_LT(a.pairs(), 28);  // pairs older than ~10 tau were dropped
+  EXPECT_LT(a.rel_std(), 0.05);
+}
+
 }  // namespace
 }  // namespace alight::slam

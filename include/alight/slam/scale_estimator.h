@@ -16,6 +16,11 @@
 //  - outliers: pairs whose weighted residual |m - lambda p| is beyond `outlier_k` robust standard
 //    deviations (and beyond the metric noise floor) are rejected and lambda is re-estimated, a
 //    few rounds.
+//  - recency: a monocular map's scale drifts as it grows (measured on the simulator's wide
+//    flights: 10-12 % between a map initialised on the altitude scan and the approach that
+//    follows), so a pair ending dt seconds before the newest one enters every sum with the weight
+//    exp(-dt / recency_tau_s): the estimate is the scale of the map where the camera is now.
+//    Pairs whose weight fell below 1e-3 are dropped.
 
 #include <Eigen/Core>
 #include <string>
@@ -37,6 +42,9 @@ struct ScaleParams {
   int rounds = 5;                 ///< re-estimation rounds
   int min_pairs = 2;              ///< fewer pairs: no estimate
   int max_pairs = 600;            ///< oldest pairs are dropped beyond this
+  /// Time constant of the recency weight exp(-dt / tau) (seconds, dt: age of a pair relative to
+  /// the newest one); 0: every pair weighs the same (one scale for the whole map).
+  double recency_tau_s = 5.0;
   std::string validate() const;
 };
 
@@ -67,6 +75,11 @@ class ScaleEstimator {
   /// The closed form over weighted pairs (no outlier rejection); nullopt-like NaN if undefined.
   static double closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
                             const ScaleParams& params);
+  /// The same with a weight per pair (e.g. the recency weight) multiplying its per-axis weights.
+  static double closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
+                            const std::vector<double>& pair_weight, const ScaleParams& params);
+  /// Recency weight of each stored pair (1 for all when recency_tau_s is 0).
+  std::vector<double> recency_weights() const;
 
  private:
   void estimate();
