@@ -43,6 +43,8 @@ std::string SlamParams::validate() const {
   if (max_keyframes < ba_window + 1) return "slam: max_keyframes must exceed ba_window";
   if (reloc_min_inliers < 6 || reloc_max_keyframes < 1) return "slam: relocalisation limits";
   if (!(metric_rel_std > 0) || !(position_std_base_m > 0)) return "slam: metric_rel_std and position_std_base_m must be positive";
+  if (anchor_max_tries < 0 || !(anchor_max_shift_m > 0) || !(anchor_max_rotation_deg > 0))
+    return "slam: anchor_max_tries >= 0, anchor_max_shift_m and anchor_max_rotation_deg > 0";
   return scale.validate();
 }
 
@@ -180,12 +182,64 @@ struct MonocularSlam::Impl {
   std::optional<ScaleSample> scale_anchor;
   std::deque<ScaleSample> scale_queue;  ///< waiting for the sonar readings after their time
 
+  /// A pose kept relative to a keyframe, so that bundle adjustment moves it with the keyframe
+  /// (the stored map pose stands in if the keyframe was culled).
+  struct KfRelativePose {
+    int kf_id = -1;
+    Eigen::Isometry3d T_cam_kf = Eigen::Isometry3d::Identity();
+    Eigen::Isometry3d T_cam_map = Eigen::Isometry3d::Identity();
+  };
+  KfRelativePose kf_relative(const Eigen::Isometry3d& T_cam_map_pose, int kf_id) const {
+    KfRelativePose r;
+    r.T_cam_map = T_cam_map_pose;
+    if (auto kf = map.keyframes.find(kf_id); kf != map.keyframes.end()) {
+      r.kf_id = kf_id;
+      r.T_cam_kf = T_cam_map_pose * kf->second.T_cam_map.inverse();
+    }
+    return r;
+  }
+  Eigen::Isometry3d current_map_pose(const KfRelativePose& r) const {
+    auto kf = map.keyframes.find(r.kf_id);
+    return kf == map.keyframes.end() ? r.T_cam_map : r.T_cam_kf * kf->second.T_cam_map;
+  }
+  static Eigen::Vector3d centre_of(const Eigen::Isometry3d& T_cam_map_pose) {
+    return -(T_cam_map_pose.linear().transpose() * T_cam_map_pose.translation());
+  }
+
+  // Odometry-style output (integrate_output): the previous output's map pose and odom centre.
+  struct OutputAnchor {
+    KfRelativePose pose;
+    Eigen::Vector3d c_odom_m = Eigen::Vector3d::Zero();  ///< camera centre, odom, metres
+  };
+  std::optional<OutputAnchor> out_anchor;
+  bool integrating = false;  ///< the output integrates displacements (the scale was metric)
+  std::deque<std::pair<TimeNs, Eigen::Vector3d>> recent_output;  ///< integrated outputs of the last second
+
+  // The first forward frame (anchor_first_view).
+  struct FirstView {
+    TimeNs t_ns = 0;
+    Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    int tries = 0;
+    std::optional<KfRelativePose> located;
+    bool done = false;  ///< applied, or given up
+  };
+  std::optional<FirstView> first_view;
+
   std::unique_ptr<MappingJob> job;
   std::future<void> job_future;
   int job_merge_frame = 0;
 
   // ------------------------------------------------------------------ helpers
   double current_scale() const { return scale.valid() ? scale.scale() : init_scale_m_per_unit; }
+  /// Metric: the scale's relative std below metric_rel_std; once the output integrates
+  /// displacements (the past is fixed, only the current scale matters) up to twice that, so that
+  /// the recency weighting's loss of old pairs during slow flight does not switch the fusion off.
+  bool scale_is_metric() const {
+    if (!scale.valid()) return false;
+    return scale.rel_std() < (integrating ? 2.0 : 1.0) * p.metric_rel_std;
+  }
 
   Eigen::Isometry3d T_odom_cam_of(const Eigen::Isometry3d& T_odom_body) const { return T_odom_body * mount.T_body_cam; }
 
@@ -490,6 +544,14 @@ struct MonocularSlam::Impl {
     R_odom_map = ref->T_odom_cam.linear();
     t_odom_map = ref->T_odom_cam.translation();
     init_scale_m_per_unit = baseline_m;  // |t| = 1 map unit between the two views
+    out_anchor.reset();
+    integrating = false;
+    recent_output.clear();
+    if (first_view) {  // a new map: locate the first view in it
+      first_view->tries = 0;
+      first_view->located.reset();
+      first_view->done = false;
+    }
     scale.clear();
     scale_anchor.reset();
     scale_queue.clear();
@@ -764,27 +826,24 @@ struct MonocularSlam::Impl {
   }
 
   // ------------------------------------------------------------------ relocalisation
-  bool relocalise(const cv::Mat& grey, TimeNs t_ns, const std::optional<Eigen::Isometry3d>& prior) {
-    std::vector<cv::KeyPoint> kps = detect_corners(grey, p.reloc_orb_features);
-    if (static_cast<int>(kps.size()) < p.reloc_min_inliers) return false;
-    cv::Mat desc = describe(grey, kps);
-    if (desc.rows < p.reloc_min_inliers) return false;
-    // Candidate keyframes: nearest to the prior (in the map) if there is one, else the newest.
+  /// A frame located in the map by descriptor matching against keyframes and PnP.
+  struct Located {
+    PoseRefineResult pose;
+    int kf_id = -1;                    ///< the keyframe whose matches gave the pose
+    std::vector<int> point_ids, kps;   ///< inlier map points and their keypoints
+  };
+
+  /// Locates a frame (its upright ORB keypoints and descriptors) against the keyframes nearest to
+  /// c_hint (map units; the newest ones without a hint), at most reloc_max_keyframes of them.
+  std::optional<Located> locate(const std::vector<cv::KeyPoint>& kps, const cv::Mat& desc,
+                                const std::optional<Eigen::Vector3d>& c_hint) const {
+    if (desc.rows < p.reloc_min_inliers) return std::nullopt;
     std::vector<std::pair<double, int>> order;
-    std::optional<Eigen::Vector3d> c_hint;
-    if (prior) {
-      const Eigen::Vector3d c_odom = T_odom_cam_of(*prior).translation();
-      c_hint = R_odom_map.transpose() * (c_odom - t_odom_map) / current_scale();
-    } else if (auto s = odometry.at(t_ns)) {
-      const Eigen::Vector3d c_odom = T_odom_cam_of(s->T_odom_body()).translation();
-      c_hint = R_odom_map.transpose() * (c_odom - t_odom_map) / current_scale();
-    }
     for (const auto& [id, kf] : map.keyframes)
       order.emplace_back(c_hint ? (kf.center_map() - *c_hint).norm() : -static_cast<double>(id), id);
     std::sort(order.begin(), order.end());
     cv::BFMatcher matcher(cv::NORM_HAMMING);
-    std::optional<PoseRefineResult> best;
-    std::vector<int> best_points, best_kps;
+    std::optional<Located> best;
     for (std::size_t k = 0; k < order.size() && static_cast<int>(k) < p.reloc_max_keyframes; ++k) {
       const Keyframe& kf = map.keyframes.at(order[k].second);
       std::vector<int> rows;
@@ -813,26 +872,44 @@ struct MonocularSlam::Impl {
       }
       auto r = solve_pnp(P, X, f_px, p.ransac_threshold_px, p.huber_px, p.inlier_threshold_px, std::nullopt,
                          p.reloc_min_inliers);
-      if (!r || (best && r->inliers <= best->inliers)) continue;
-      best = r;
-      best_points.clear();
-      best_kps.clear();
+      if (!r || r->inliers < p.reloc_min_inliers || (best && r->inliers <= best->pose.inliers)) continue;
+      Located l;
+      l.pose = *r;
+      l.kf_id = kf.id;
       for (std::size_t i = 0; i < P.size(); ++i)
         if (r->inlier[i]) {
-          best_points.push_back(pids[i]);
-          best_kps.push_back(kidx[i]);
+          l.point_ids.push_back(pids[i]);
+          l.kps.push_back(kidx[i]);
         }
+      best = std::move(l);
     }
-    if (!best || best->inliers < p.reloc_min_inliers) return false;
-    T_cam_map = best->T_cam_map;
+    return best;
+  }
+
+  bool relocalise(const cv::Mat& grey, TimeNs t_ns, const std::optional<Eigen::Isometry3d>& prior) {
+    std::vector<cv::KeyPoint> kps = detect_corners(grey, p.reloc_orb_features);
+    if (static_cast<int>(kps.size()) < p.reloc_min_inliers) return false;
+    cv::Mat desc = describe(grey, kps);
+    // Candidate keyframes: nearest to the prior (in the map) if there is one, else the newest.
+    std::optional<Eigen::Vector3d> c_hint;
+    if (prior) {
+      const Eigen::Vector3d c_odom = T_odom_cam_of(*prior).translation();
+      c_hint = R_odom_map.transpose() * (c_odom - t_odom_map) / current_scale();
+    } else if (auto s = odometry.at(t_ns)) {
+      const Eigen::Vector3d c_odom = T_odom_cam_of(s->T_odom_body()).translation();
+      c_hint = R_odom_map.transpose() * (c_odom - t_odom_map) / current_scale();
+    }
+    const std::optional<Located> best = locate(kps, desc, c_hint);
+    if (!best) return false;
+    T_cam_map = best->pose.T_cam_map;
     T_cam_map_prev = T_cam_map;
     have_velocity = false;
     tracks.clear();
-    for (std::size_t i = 0; i < best_points.size(); ++i) {
+    for (std::size_t i = 0; i < best->point_ids.size(); ++i) {
       Track t;
-      t.px = kps[best_kps[i]].pt;
+      t.px = kps[best->kps[i]].pt;
       t.xn = undistort(t.px.x, t.px.y);
-      t.point_id = best_points[i];
+      t.point_id = best->point_ids[i];
       tracks.push_back(t);
     }
     need_keyframe = true;  // re-acquire the rest of the map and add features next frame
@@ -869,6 +946,14 @@ struct MonocularSlam::Impl {
     std::vector<cv::Mat> pyr;
     build_pyramid(grey, pyr);
     const Eigen::Isometry3d T_odom_body_hint = prior_or_odometry(frame.t_capture_ns, prior);
+    if (p.anchor_first_view && !first_view && !initialized && stats.initialisations == 0) {
+      FirstView fv;
+      fv.t_ns = frame.t_capture_ns;
+      fv.T_odom_cam = T_odom_cam_of(T_odom_body_hint);
+      fv.kps = detect_corners(grey, p.reloc_orb_features);
+      fv.desc = describe(grey, fv.kps);
+      first_view = std::move(fv);
+    }
 
     if (!initialized) {
       if (!ref) {
@@ -879,7 +964,7 @@ struct MonocularSlam::Impl {
       }
       quality = initialized ? TrackingQuality::kGood : TrackingQuality::kNotInitialized;
       if (initialized) {
-        out.T_odom_body = odom_body_from_map(T_cam_map);
+        out.T_odom_body = output_pose(false);
         out.position_std_m = 0.05;
       } else {
         out.T_odom_body = T_odom_body_hint;
@@ -896,7 +981,7 @@ struct MonocularSlam::Impl {
     out.quality = quality;
     out.scale_m_per_unit = current_scale();
     out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
-    out.metric = initialized && scale.valid() && scale.rel_std() < p.metric_rel_std;
+    out.metric = initialized && scale.valid() && scale_is_metric();
     stats.keyframes = static_cast<int>(map.keyframes.size());
     stats.map_points = static_cast<int>(map.points.size());
     stats.scale_pairs = scale.pairs();
@@ -1014,7 +1099,10 @@ struct MonocularSlam::Impl {
     // Step 5. Keyframe.
     int tracked_map = 0;
     for (const auto& t : tracks) tracked_map += t.point_id >= 0 ? 1 : 0;
-    if (keyframe_needed(t_ns, tracked_map)) insert_keyframe(grey, t_ns);
+    const bool new_keyframe = keyframe_needed(t_ns, tracked_map);
+    if (new_keyframe) insert_keyframe(grey, t_ns);
+    if (first_view && !first_view->done && !first_view->located && (new_keyframe || first_view->tries == 0))
+      try_locate_first_view();
 
     // Step 6. Scale: pairs of visual and metric camera displacements over ~window_s.
     if (quality == TrackingQuality::kGood) add_scale_sample(t_ns);
@@ -1024,10 +1112,18 @@ struct MonocularSlam::Impl {
                    ns_to_s(t_ns), (R_odom_map * T_cam_map.inverse().translation()).x(), (R_odom_map * T_cam_map.inverse().translation()).y(), (R_odom_map * T_cam_map.inverse().translation()).z(), to_string(quality), expected, inliers, static_cast<int>(tracks.size()),
                    map.keyframes.size(), map.points.size(), current_scale(), scale.valid(), scale.pairs());
     // Step 7. Output in odom.
-    out.T_odom_body = odom_body_from_map(T_cam_map);
+    out.T_odom_body = output_pose(scale_is_metric());
     out.T_map_cam = T_cam_map.inverse();
     const double rel = scale.valid() ? scale.rel_std() : 0.2;
-    const double dist = (out.T_odom_body.translation() - t_odom_map).norm();
+    // The scale's share of the error: through one scale it grows with the distance from the map
+    // origin; integrated, the filter (which follows the measurements within about a second) sees
+    // the scale error of the last second's displacement.
+    double dist = (out.T_odom_body.translation() - t_odom_map).norm();
+    if (integrating) {
+      recent_output.emplace_back(t_ns, out.T_odom_body.translation());
+      while (recent_output.size() > 1 && ns_to_s(t_ns - recent_output.front().first) > 1.0) recent_output.pop_front();
+      dist = (recent_output.back().second - recent_output.front().second).norm();
+    }
     out.position_std_m = p.position_std_base_m * std::sqrt(100.0 / std::max(10, inliers)) + rel * dist;
     if (quality == TrackingQuality::kWeak) out.position_std_m *= 2.0;
   }
@@ -1107,6 +1203,63 @@ struct MonocularSlam::Impl {
     prev_pyramid.clear();
     have_velocity = false;
     need_keyframe = false;
+    out_anchor.reset();
+    integrating = false;
+    recent_output.clear();
+  }
+
+  // ------------------------------------------------------------------ output
+  /// The first view located in the map (ORB matches and PnP against the keyframes nearest to
+  /// where the odom pose puts it).
+  void try_locate_first_view() {
+    FirstView& fv = *first_view;
+    ++fv.tries;
+    const Eigen::Vector3d c_hint = R_odom_map.transpose() * (fv.T_odom_cam.translation() - t_odom_map) / current_scale();
+    if (auto l = locate(fv.kps, fv.desc, c_hint)) fv.located = kf_relative(l->pose.T_cam_map, l->kf_id);
+    if (p.debug_log)
+      std::fprintf(stderr, "dbg first view: try %d %s\n", fv.tries, fv.located ? "located" : "not located");
+    if (!fv.located && fv.tries >= p.anchor_max_tries) fv.done = true;
+  }
+
+  /// Re-anchors map -> odom on the located first view: its camera pose in odom is known
+  /// (T_odom_cam0), its pose in the map too (T_cam0_map), so
+  ///   R_odom_map = R_odom_cam0 R_cam0_map,  t_odom_map = c_odom_cam0 - R_odom_map s c_map_cam0.
+  void apply_first_view() {
+    FirstView& fv = *first_view;
+    fv.done = true;
+    const Eigen::Isometry3d T_cam0_map = current_map_pose(*fv.located);
+    const Eigen::Matrix3d R_new = fv.T_odom_cam.linear() * T_cam0_map.linear();
+    const Eigen::Vector3d t_new = fv.T_odom_cam.translation() - R_new * (current_scale() * centre_of(T_cam0_map));
+    const Eigen::Vector3d c_now = centre_of(T_cam_map);
+    const Eigen::Vector3d old_c = R_odom_map * (current_scale() * c_now) + t_odom_map;
+    const Eigen::Vector3d new_c = R_new * (current_scale() * c_now) + t_new;
+    const double shift = (new_c - old_c).norm();
+    const double rot_deg = rad2deg(rotation_angle(R_new * R_odom_map.transpose()));
+    if (p.debug_log)
+      std::fprintf(stderr, "dbg first view: re-anchor shift %.4f m rotation %.2f deg %s\n", shift, rot_deg,
+                   shift <= p.anchor_max_shift_m && rot_deg <= p.anchor_max_rotation_deg ? "applied" : "rejected");
+    if (shift > p.anchor_max_shift_m || rot_deg > p.anchor_max_rotation_deg) return;
+    R_odom_map = R_new;
+    t_odom_map = t_new;
+    stats.first_view_anchored = true;
+    stats.anchor_shift_m = shift;
+  }
+
+  /// The body pose in odom for the current map pose: through the map -> odom similarity until
+  /// the scale is metric, then (integrate_output) the previous output moved by the camera's
+  /// displacement in the map since, times the current scale.
+  Eigen::Isometry3d output_pose(bool metric_now) {
+    if (first_view && first_view->located && !first_view->done && !integrating) apply_first_view();
+    const Eigen::Isometry3d T_odom_body = odom_body_from_map(T_cam_map);
+    if (!p.integrate_output) return T_odom_body;
+    Eigen::Isometry3d T_odom_cam = T_odom_body * mount.T_body_cam;
+    if (integrating && out_anchor) {
+      const Eigen::Vector3d d_map = centre_of(T_cam_map) - centre_of(current_map_pose(out_anchor->pose));
+      T_odom_cam.translation() = out_anchor->c_odom_m + R_odom_map * (current_scale() * d_map);
+    }
+    if (metric_now) integrating = true;
+    out_anchor = OutputAnchor{kf_relative(T_cam_map, last_kf_id), T_odom_cam.translation()};
+    return T_odom_cam * mount.T_body_cam.inverse();
   }
 };
 

@@ -71,7 +71,10 @@ struct RunResult {
 };
 
 /// Runs the SLAM over the flight in arrival order; `blank` blacks out frames in [t0, t1).
-RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs blank_t1 = -1) {
+/// prior_drift_mps: if non-zero, every frame gets the true odom pose as its prior, shifted by
+/// this velocity times the capture time (the drift of a navdata integration).
+RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs blank_t1 = -1,
+              const Eigen::Vector3d& prior_drift_mps = Eigen::Vector3d::Zero()) {
   MonocularSlam slam(f.front, ardrone_mount(CameraId::kFront), params);
   RunResult r;
   std::size_t nav = 0;
@@ -80,7 +83,14 @@ RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs b
     while (nav < f.navdata.size() && f.navdata[nav].t_arrival_ns <= fr.t_arrival_ns) slam.add_navdata(f.navdata[nav++]);
     VideoFrame frame = fr;
     if (fr.t_capture_ns >= blank_t0 && fr.t_capture_ns < blank_t1) frame.image = cv::Mat::zeros(fr.image.size(), CV_8UC1);
-    const SlamOutput o = slam.track(frame, std::nullopt);
+    std::optional<Eigen::Isometry3d> prior;
+    if (!prior_drift_mps.isZero()) {
+      auto it = f.truth.lower_bound(fr.t_capture_ns);
+      if (it == f.truth.end()) --it;
+      prior = f.T_world_odom.inverse() * it->second;
+      prior->translation() += prior_drift_mps * ns_to_s(fr.t_capture_ns);
+    }
+    const SlamOutput o = slam.track(frame, prior);
     r.out.push_back(o);
     if (o.quality == TrackingQuality::kGood || o.quality == TrackingQuality::kWeak) {
       const Eigen::Vector3d p_world = f.T_world_odom * o.T_odom_body.translation();
@@ -162,6 +172,45 @@ TEST(MonocularSlam, RelocalisesAfterACameraBlackout) {
   EXPECT_GE(r.stats.relocalisations, 1);
   EXPECT_GE(good_after, after - 2);
   EXPECT_LT(r.ate_rmse_m, 0.06);
+}
+
+TEST(MonocularSlam, AnchorsTheMapOnTheFirstViewDespiteADriftingPrior) {
+  // GIVEN the approach with a prior that drifts by 5 cm/s (as a navdata integration in hover
+  // does), so that at the map's initialisation the prior is already several cm off
+  const Flight& f = approach_flight();
+  const Eigen::Vector3d drift(0.04, -0.03, 0.0);
+  SlamParams anchored = test_params();
+  anchored.anchor_first_view = true;
+  SlamParams unanchored = test_params();
+  unanchored.anchor_first_view = false;
+  // WHEN the SLAM runs with and without the anchoring on the first view
+  const RunResult a = run(f, anchored, -1, -1, drift);
+  const RunResult u = run(f, unanchored, -1, -1, drift);
+  // THEN the first view (on the ground, whose prior is exact) is located in the map, and the
+  // trajectory follows the truth, while without it the initial drift stays in every pose
+  EXPECT_TRUE(a.stats.first_view_anchored);
+  EXPECT_GT(a.stats.anchor_shift_m, 0.03);
+  EXPECT_LT(a.ate_rmse_m, 0.04) << "tracked " << a.tracked;
+  EXPECT_FALSE(u.stats.first_view_anchored);
+  EXPECT_GT(u.ate_rmse_m, a.ate_rmse_m + 0.02) << "anchored " << a.ate_rmse_m << " m, not anchored " << u.ate_rmse_m << " m";
+}
+
+TEST(MonocularSlam, IntegratedOutputHasNoJumpWhenTheScaleChanges) {
+  // GIVEN the approach, WHEN the SLAM runs with the odometry-style output
+  const Flight& f = approach_flight();
+  const RunResult r = run(f, test_params());
+  // THEN consecutive outputs while tracking with a metric scale never jump by more than the
+  // drone can fly in one frame (< 3 cm at <= 0.6 m/s and 30 fps, with margin), and the
+  // trajectory is as accurate as the map-through-one-scale output
+  double max_step = 0;
+  for (std::size_t i = 1; i < r.out.size(); ++i) {
+    const auto& a = r.out[i - 1];
+    const auto& b = r.out[i];
+    if (!a.metric || !b.metric || b.quality == TrackingQuality::kLost || a.quality == TrackingQuality::kLost) continue;
+    max_step = std::max(max_step, (b.T_odom_body.translation() - a.T_odom_body.translation()).norm());
+  }
+  EXPECT_LT(max_step, 0.03);
+  EXPECT_LT(r.ate_rmse_m, 0.05);
 }
 
 }  // namespace

@@ -110,6 +110,25 @@ struct SlamParams {
   double metric_rel_std = 0.05;       ///< `metric` once the scale's relative std is below this
   double position_std_base_m = 0.01;  ///< position std of a good frame with ~100 inliers
 
+  // Output.
+  /// Once the scale is metric, the output position integrates the map's frame-to-frame camera
+  /// displacements with the current scale (odometry-style) instead of mapping the whole map
+  /// through one scale: a monocular map's scale drifts as it grows, and a new scale estimate
+  /// would otherwise move every output by (change of scale) x (distance from the map origin).
+  bool integrate_output = true;
+  /// The first forward frame's pose in odom is the best known one (the start: before the hover
+  /// drift of the navdata integration): after initialisation it is located in the map (ORB
+  /// matching and PnP against the keyframes, up to anchor_max_tries new keyframes) and, before
+  /// the scale is metric, the map -> odom rotation and translation are re-anchored on it.
+  /// Off by default: in the mission the estimator's pad landmark was fixed with its (drifted)
+  /// poses, and re-anchoring moves the drone's estimate away from it by the whole drift before
+  /// the map. `alight slam` turns it on: there the start is known and the trajectory is compared
+  /// with the truth.
+  bool anchor_first_view = false;
+  int anchor_max_tries = 12;
+  double anchor_max_shift_m = 0.5;      ///< larger re-anchoring moves are taken as a wrong match
+  double anchor_max_rotation_deg = 8.0; ///< likewise
+
   bool debug_log = false;             ///< one line per frame and per mapping merge on stderr
 
   /// Error message, empty if valid.
@@ -142,6 +161,8 @@ struct SlamStats {
   double mapping_ms_max = 0.0;
   double mapping_wait_ms_total = 0.0;  ///< time the tracker waited for a late mapping job
   int scale_pairs = 0, scale_pairs_rejected = 0;
+  bool first_view_anchored = false;  ///< the map was re-anchored on the first frame (anchor_first_view)
+  double anchor_shift_m = 0.0;       ///< how far that moved the output (metres)
 };
 
 class MonocularSlam {
