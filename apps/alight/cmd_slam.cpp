@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <optional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -23,6 +24,8 @@ namespace {
 struct SlamArgs {
   std::string recording, calib, trajectory;
   bool json = false, quiet = false, synchronous = false, debug = false;
+  std::optional<double> scale_tau_s, scale_horizontal_weight;
+  bool no_anchor = false, no_integrate = false;
 };
 
 /// Truth body position at t (linear interpolation; held at the ends).
@@ -64,6 +67,11 @@ int run_slam(const SlamArgs& a) {
   slam::SlamParams params;
   params.synchronous_mapping = a.synchronous;
   params.debug_log = a.debug;
+  if (a.scale_tau_s) params.scale.recency_tau_s = *a.scale_tau_s;
+  if (a.scale_horizontal_weight) params.scale.horizontal_weight = *a.scale_horizontal_weight;
+  params.anchor_first_view = !a.no_anchor;
+  params.integrate_output = !a.no_integrate;
+  if (auto err = params.validate(); !err.empty()) return fail(err);
   const CameraMount mount = ardrone_mount(CameraId::kFront);
   slam::MonocularSlam slam(*cam, mount, params);
   // The prior: navdata dead reckoning in odom, anchored at the known start (the origin).
@@ -141,7 +149,8 @@ int run_slam(const SlamArgs& a) {
   const slam::SlamStats& st = slam.stats();
 
   // Absolute trajectory error (no alignment but the known start) and the scale error after 3 s.
-  std::optional<double> ate, scale_error, scale_error_max, scale_error_final;
+  std::optional<double> ate, scale_error, scale_error_max, scale_error_final, scale_error_global;
+  int scale_error_frames = 0;
   if (have_truth && !rows.empty()) {
     double sq = 0;
     for (const auto& r : rows) sq += (r.p_world_est - r.p_world_true).squaredNorm();
@@ -162,10 +171,31 @@ int run_slam(const SlamArgs& a) {
       if (!e.empty()) {
         double sum = 0;
         for (double v : e) sum += v;
-        scale_error = sum / static_cast<double>(e.size());
-        scale_error_max = *std::max_element(e.begin(), e.end());
-        scale_error_final = e.back();
+        scale_error_global = sum / static_cast<double>(e.size());
       }
+    }
+    // The map's scale drifts as it grows, so one true scale for the whole flight does not exist:
+    // the true local scale at a frame is |true camera displacement| / |map displacement| over
+    // the last local_window_s, where the camera moved at least local_min_move_m.
+    constexpr double local_window_s = 1.0, local_min_move_m = 0.15;
+    std::vector<double> e;
+    std::size_t j = 0;
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      if (ns_to_s(rows[k].t) < 3.0) continue;
+      while (j + 1 < k && ns_to_s(rows[j + 1].t) <= ns_to_s(rows[k].t) - local_window_s) ++j;
+      if (ns_to_s(rows[k].t - rows[j].t) < local_window_s || ns_to_s(rows[k].t - rows[j].t) > 2 * local_window_s) continue;
+      const double moved_true = (rows[k].c_world_true - rows[j].c_world_true).norm();
+      const double moved_map = (rows[k].c_map - rows[j].c_map).norm();
+      if (moved_true < local_min_move_m || moved_map <= 0) continue;
+      e.push_back(std::abs(rows[k].scale / (moved_true / moved_map) - 1.0));
+    }
+    if (!e.empty()) {
+      double sum = 0;
+      for (double v : e) sum += v;
+      scale_error = sum / static_cast<double>(e.size());
+      scale_error_max = *std::max_element(e.begin(), e.end());
+      scale_error_final = e.back();
+      scale_error_frames = static_cast<int>(e.size());
     }
   }
   const double t_med = median(tracking_ms);
@@ -173,6 +203,10 @@ int run_slam(const SlamArgs& a) {
     nlohmann::json j{{"frames", frames.size()},
                      {"ate_rmse_m", ate ? nlohmann::json(round_to(*ate, 5)) : nlohmann::json(nullptr)},
                      {"scale_error", scale_error ? nlohmann::json(round_to(*scale_error, 5)) : nlohmann::json(nullptr)},
+                     {"scale_error_frames", scale_error_frames},
+                     {"scale_error_global",
+                      scale_error_global ? nlohmann::json(round_to(*scale_error_global, 5)) : nlohmann::json(nullptr)},
+                     {"first_view_anchored", st.first_view_anchored},
                      {"tracking_ms_median", round_to(t_med, 3)},
                      {"lost_frames", st.lost_frames},
                      {"tracked_frames", rows.size()},
@@ -198,8 +232,12 @@ int run_slam(const SlamArgs& a) {
     fmt::print("no ground truth in the recording: no trajectory error\n");
   }
   if (scale_error)
-    fmt::print("scale error after 3 s: mean {:.2f} %, max {:.2f} %, final {:.2f} %\n", 100 * *scale_error,
-               100 * *scale_error_max, 100 * *scale_error_final);
+    fmt::print("scale error after 3 s (against the true local scale over 1 s of >= 15 cm of flight, {} frames): "
+               "mean {:.2f} %, max {:.2f} %, final {:.2f} %\n",
+               scale_error_frames, 100 * *scale_error, 100 * *scale_error_max, 100 * *scale_error_final);
+  if (scale_error_global)
+    fmt::print("scale error after 3 s against one scale for the whole flight: mean {:.2f} %\n", 100 * *scale_error_global);
+  if (st.first_view_anchored) fmt::print("map re-anchored on the first view (moved {:.1f} cm)\n", 100 * st.anchor_shift_m);
   if (!a.trajectory.empty()) fmt::print("trajectory (TUM format, world frame) in {}\n", a.trajectory);
   return 0;
 }
@@ -215,6 +253,11 @@ const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* 
   cmd->add_flag("--synchronous", a->synchronous, "run the mapping on the tracking thread (same results)");
   cmd->add_flag("-q,--quiet", a->quiet, "no progress output");
   cmd->add_flag("--debug", a->debug, "one line per frame and per bundle adjustment on stderr");
+  cmd->add_option("--scale-tau", a->scale_tau_s, "scale estimator: recency time constant, s (0: one scale for all pairs)");
+  cmd->add_option("--scale-horizontal-weight", a->scale_horizontal_weight,
+                  "scale estimator: weight of the flow-based horizontal displacements (0..1)");
+  cmd->add_flag("--no-anchor", a->no_anchor, "do not re-anchor the map on the first view");
+  cmd->add_flag("--no-integrate", a->no_integrate, "output the map pose through one scale (no odometry-style integration)");
   cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
 }};
 
