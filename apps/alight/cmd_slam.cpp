@@ -25,7 +25,7 @@ struct SlamArgs {
   std::string recording, calib, trajectory;
   bool json = false, quiet = false, synchronous = false, debug = false;
   std::optional<double> scale_tau_s, scale_horizontal_weight;
-  bool no_anchor = false, no_integrate = false;
+  bool no_anchor = false, integrate = false;
 };
 
 /// Truth body position at t (linear interpolation; held at the ends).
@@ -70,7 +70,7 @@ int run_slam(const SlamArgs& a) {
   if (a.scale_tau_s) params.scale.recency_tau_s = *a.scale_tau_s;
   if (a.scale_horizontal_weight) params.scale.horizontal_weight = *a.scale_horizontal_weight;
   params.anchor_first_view = !a.no_anchor;
-  params.integrate_output = !a.no_integrate;
+  params.integrate_output = a.integrate;
   if (auto err = params.validate(); !err.empty()) return fail(err);
   const CameraMount mount = ardrone_mount(CameraId::kFront);
   slam::MonocularSlam slam(*cam, mount, params);
@@ -257,7 +257,7 @@ const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* 
   cmd->add_option("--scale-horizontal-weight", a->scale_horizontal_weight,
                   "scale estimator: weight of the flow-based horizontal displacements (0..1)");
   cmd->add_flag("--no-anchor", a->no_anchor, "do not re-anchor the map on the first view");
-  cmd->add_flag("--no-integrate", a->no_integrate, "output the map pose through one scale (no odometry-style integration)");
+  cmd->add_flag("--integrate", a->integrate, "odometry-style output once the scale is metric (SlamParams::integrate_output)");
   cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
 }};
 

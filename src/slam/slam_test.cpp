@@ -198,7 +198,9 @@ TEST(MonocularSlam, AnchorsTheMapOnTheFirstViewDespiteADriftingPrior) {
 TEST(MonocularSlam, IntegratedOutputHasNoJumpWhenTheScaleChanges) {
   // GIVEN the approach, WHEN the SLAM runs with the odometry-style output
   const Flight& f = approach_flight();
-  const RunResult r = run(f, test_params());
+  SlamParams params = test_params();
+  params.integrate_output = true;
+  const RunResult r = run(f, params);
   // THEN consecutive outputs while tracking with a metric scale never jump by more than the
   // drone can fly in one frame (< 3 cm at <= 0.6 m/s and 30 fps, with margin), and the
   // trajectory is as accurate as the map-through-one-scale output

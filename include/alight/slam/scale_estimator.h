@@ -43,8 +43,12 @@ struct ScaleParams {
   int min_pairs = 2;              ///< fewer pairs: no estimate
   int max_pairs = 600;            ///< oldest pairs are dropped beyond this
   /// Time constant of the recency weight exp(-dt / tau) (seconds, dt: age of a pair relative to
-  /// the newest one); 0: every pair weighs the same (one scale for the whole map).
-  double recency_tau_s = 5.0;
+  /// the newest one); 0: every pair weighs the same (one scale for the whole map). Off by default:
+  /// measured neutral (eval land --envelope wide --runs 10 --seed 1001: 6.65 cm approach error
+  /// with 5 s, 6.69 cm without; the local scale error of alight slam on wide seeds 1001-1005 and
+  /// paper seeds 1-3 within +-0.8 points), and it costs the `metric` status at the end of slow
+  /// flights (old pairs fade).
+  double recency_tau_s = 0.0;
   std::string validate() const;
 };
 

@@ -115,7 +115,10 @@ struct SlamParams {
   /// displacements with the current scale (odometry-style) instead of mapping the whole map
   /// through one scale: a monocular map's scale drifts as it grows, and a new scale estimate
   /// would otherwise move every output by (change of scale) x (distance from the map origin).
-  bool integrate_output = true;
+  /// Off by default: measured, it did not help (eval land --envelope wide --runs 10 --seed 1001:
+  /// approach error 7.07 cm with it, 6.65 cm without; alight slam ATE on wide seeds 1001-1005 and
+  /// paper seeds 1-3 equal or up to 1.2 cm worse).
+  bool integrate_output = false;
   /// The first forward frame's pose in odom is the best known one (the start: before the hover
   /// drift of the navdata integration): after initialisation it is located in the map (ORB
   /// matching and PnP against the keyframes, up to anchor_max_tries new keyframes) and, before
