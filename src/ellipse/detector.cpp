@@ -583,7 +583,73 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
                                    std::vector<Ellipse>& found, EllipseStats& st) {
   const int k = params_.refine_upsample;
-  if (k < 2 || proposals_.empty() || src.cols < 2 || src.rows < 2) return;
+  if (k < 2 || src.cols < 2 || src.rows < 2) return;
+  // Step 7 input, second source: contours (step 2) whose own ellipse is small. At b of 5-8 px a
+  // thin ring's edges are coarse polygons broken at every junction, so step 4 cuts them into arcs
+  // that never group; a contour along the ring still follows the ellipse as a whole. Each
+  // contour with a compact bounding box gets an ElliFit on (a subsample of) its points; a small,
+  // roughly elliptical fit not already detected proposes its region. The fits are capped per frame
+  // (longest contours first), so the cost stays bounded in clutter.
+  {
+    const EllipseParams& p = params_;
+    const double max_b = p.refine_max_b_px;
+    // Extents [input px] of a contour that may lie on an ellipse with 3.5 <= b < max_b: the
+    // smaller side of its box is at least about b (half of the ellipse), the larger at most 2 a.
+    const int min_side = 5, max_small_side = int(std::ceil(2.6 * max_b)) + 2;
+    const int max_large_side = int(std::ceil(2.0 * 5.0 * max_b)) + 2;
+    constexpr int kMaxFits = 24;
+    constexpr int kMaxPts = 48;
+    struct Cand {
+      int contour;
+      cv::Rect box;
+    };
+    thread_local std::vector<Cand> cands;
+    cands.clear();
+    for (int c = 0; c < int(contours_.size()); ++c) {
+      const Contour& ct = contours_[c];
+      if (ct.size() < 12) continue;
+      int x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
+      for (int i = ct.begin; i < ct.end; ++i) {
+        const cv::Point& q = raw_pts_[i];
+        x0 = std::min(x0, q.x), y0 = std::min(y0, q.y), x1 = std::max(x1, q.x),
+        y1 = std::max(y1, q.y);
+      }
+      const int w = x1 - x0 + 1, h = y1 - y0 + 1;
+      const int lo = std::min(w, h), hi = std::max(w, h);
+      if (lo < min_side || lo > max_small_side || hi > max_large_side) continue;
+      // An 8-connected chain along a straight edge has about as many pixels as its box's larger
+      // side; one along half an ellipse or more has more.
+      if (ct.size() < hi + lo / 4) continue;
+      cands.push_back({c, cv::Rect(x0, y0, w, h)});
+    }
+    std::sort(cands.begin(), cands.end(), [&](const Cand& x, const Cand& y) {
+      return contours_[x.contour].size() > contours_[y.contour].size();
+    });
+    if (int(cands.size()) > kMaxFits) cands.resize(kMaxFits);
+    thread_local std::vector<cv::Point2f> sub;
+    for (const Cand& cd : cands) {
+      const Contour& ct = contours_[cd.contour];
+      const std::span<const cv::Point2f> all(pts_.data() + ct.begin, size_t(ct.size()));
+      sub.clear();
+      const int stride = std::max(1, (ct.size() + kMaxPts - 1) / kMaxPts);
+      for (int i = 0; i < ct.size(); i += stride) sub.push_back(all[i]);
+      auto e = ellifit(sub);
+      if (!e || !(e->b >= 3.5 && e->b < max_b) || !(e->a <= p.max_axis_ratio * e->b) ||
+          !(e->residual < 3 * p.max_residual))
+        continue;
+      bool known = false;
+      for (const Ellipse& f : found)
+        known |= std::hypot(f.cx - e->cx, f.cy - e->cy) < std::max(1.5, 0.25 * f.b) &&
+                 std::fabs(f.a - e->a) < 0.25 * f.a + 1 && std::fabs(f.b - e->b) < 0.25 * f.b + 1;
+      if (known) continue;
+      int support = 0;
+      e->coverage = ellipse_coverage(*e, all, p.inlier_px, &support);
+      e->support = support;
+      if (e->coverage < 0.3) continue;
+      proposals_.push_back({*e, cd.box});
+    }
+  }
+  if (proposals_.empty()) return;
   if (!fine_) fine_ = std::make_unique<EllipseDetector>(fine_params(params_, k));
   std::sort(proposals_.begin(), proposals_.end(), [](const Proposal& x, const Proposal& y) {
     return x.e.coverage * x.e.support > y.e.coverage * y.e.support;
