@@ -562,6 +562,11 @@ EllipseParams fine_params(const EllipseParams& p, int k) {
   f.max_rms_px *= s;
   f.inlier_px *= s;
   f.refine_upsample = 0;
+  // The regions hold clutter besides what proposed them (now also any small contour): there a
+  // partial ellipse needs more of its perimeter to count (SyntheticClutteredScenes: back within
+  // its 9 false ellipses in 6 frames, the same 44 of 58 hits; eval detect --n 600 5-8 px recall
+  // 57 vs 58 of 82 frames without it).
+  f.min_coverage = std::max(f.min_coverage, 0.7);
   return f;
 }
 

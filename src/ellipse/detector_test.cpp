@@ -253,12 +253,11 @@ TEST(EllipseDetector, SecondPassFindsSmallerThinRings) {
   }
 }
 
-// KNOWN FAILURE, disabled: the target for thin rings at oblique views (recall 0.9 at 5 <= b < 8
-// px). With the default parameters 5 of the 6 views are found (theta -0.3 on the bright background
-// is missed: no rejected candidate near it proposes its region to the second pass); blur_sigma 0.8
-// finds all 6 but does not raise the eval's recall for 5 <= b < 8 and adds false frames. Run with
-// --gtest_also_run_disabled_tests.
-TEST(EllipseDetector, DISABLED_FindsSmallThinRingOfAnObliquePad) {
+// Thin rings at oblique views (issue 2's 5 <= b < 8 px bin): a = 27, b = 7 px, three angles on
+// a dark and a bright background. The view at theta -0.3 on the bright background has no
+// rejected group near the ring; the small contours along it propose its region to the second
+// pass (step 7).
+TEST(EllipseDetector, FindsSmallThinRingOfAnObliquePad) {
   // cos(75 deg) = 0.259: a = 27 px, b = 7 px.
   int found_count = 0, trials = 0;
   for (const double theta : {0.0, 0.15, -0.3}) {
