@@ -1,12 +1,11 @@
 #include "alight/perception/pad_detector.h"
 
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
-#include <fmt/format.h>
-
 #include <cmath>
-#include <string>
 #include <opencv2/imgproc.hpp>
+#include <string>
 
 #include "../landpad/render_test_util.h"
 #include "alight/perception/eval.h"
@@ -116,8 +115,12 @@ TEST(PadDetectorSmall, RejectsDistractorsOfTheSameSize) {
   DetectContext ctx;
   ctx.attitude = EulerRpy{};
   const std::vector<std::pair<const char*, test::PadDesign>> designs = {
-      {"ring", test::design_ring}, {"disc", test::design_disc}, {"X", test::design_x},
-      {"A", test::design_a},       {"T", test::design_t},       {"O", test::design_o},
+      {"ring", test::design_ring},
+      {"disc", test::design_disc},
+      {"X", test::design_x},
+      {"A", test::design_a},
+      {"T", test::design_t},
+      {"O", test::design_o},
       {"double ring", test::design_double_ring}};
   for (const auto& [name, design] : designs) {
     for (const double ahead : {2.6, 3.3}) {
@@ -126,8 +129,8 @@ TEST(PadDetectorSmall, RejectsDistractorsOfTheSameSize) {
         const cv::Mat img = render_view(cam, v, design, unsigned(ahead * 10 + yaw), nullptr);
         const DetectResult r = det.detect(img, ctx);
         EXPECT_TRUE(r.detections.empty())
-            << name << " taken for the pad: ahead " << ahead << " m, yaw " << yaw
-            << " deg, ncc " << r.detections.front().match_score;
+            << name << " taken for the pad: ahead " << ahead << " m, yaw " << yaw << " deg, ncc "
+            << r.detections.front().match_score;
       }
     }
   }
