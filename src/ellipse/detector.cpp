@@ -585,6 +585,7 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 }  // namespace
 
 // Step 7: steps 1-6 again on the regions of the small rejected candidates, upsampled.
+
 void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
                                    std::vector<Ellipse>& found, EllipseStats& st) {
   const int k = params_.refine_upsample;
@@ -608,11 +609,12 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       int contour;
       cv::Rect box;
     };
-    thread_local std::vector<Cand> cands;
+    thread_local std::vector<Cand> cands, pieces;
     cands.clear();
+    pieces.clear();
     for (int c = 0; c < int(contours_.size()); ++c) {
       const Contour& ct = contours_[c];
-      if (ct.size() < 12) continue;
+      if (ct.size() < 6) continue;
       int x0 = INT32_MAX, y0 = INT32_MAX, x1 = INT32_MIN, y1 = INT32_MIN;
       for (int i = ct.begin; i < ct.end; ++i) {
         const cv::Point& q = raw_pts_[i];
@@ -621,7 +623,10 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       }
       const int w = x1 - x0 + 1, h = y1 - y0 + 1;
       const int lo = std::min(w, h), hi = std::max(w, h);
-      if (lo < min_side || lo > max_small_side || hi > max_large_side) continue;
+      if (lo > max_small_side || hi > max_large_side) continue;
+      // Any piece that fits in a pad-sized box may be a fragment of a ring broken by its junctions.
+      pieces.push_back({c, cv::Rect(x0, y0, w, h)});
+      if (ct.size() < 12 || lo < min_side) continue;
       // An 8-connected chain along a straight edge has about as many pixels as its box's larger
       // side; one along half an ellipse or more has more.
       if (ct.size() < hi + lo / 4) continue;
@@ -631,28 +636,94 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       return contours_[x.contour].size() > contours_[y.contour].size();
     });
     if (int(cands.size()) > kMaxFits) cands.resize(kMaxFits);
-    thread_local std::vector<cv::Point2f> sub;
-    for (const Cand& cd : cands) {
-      const Contour& ct = contours_[cd.contour];
-      const std::span<const cv::Point2f> all(pts_.data() + ct.begin, size_t(ct.size()));
+    // Clusters of neighbouring pieces: the ring of a pad at b of 5-8 px often comes out as several
+    // short contours (broken where the H or the square's edges touch it), none of which alone
+    // spans enough of the ellipse. Each piece, longest first, that is not yet in a cluster seeds
+    // one and takes in the free pieces whose boxes lie within kGap px of its box while the union
+    // stays pad-sized (one level, so clutter cannot chain clusters across the image).
+    // Off unless refine_clusters: the pieces are then dropped here.
+    constexpr int kGap = 3;
+    constexpr int kMaxClusters = 256;
+    struct Cluster {
+      std::vector<int> members;
+      cv::Rect box;
+      int npts;
+    };
+    thread_local std::vector<Cluster> clusters;
+    thread_local std::vector<char> taken;
+    clusters.clear();
+    if (!p.refine_clusters) pieces.clear();
+    std::sort(pieces.begin(), pieces.end(), [&](const Cand& x, const Cand& y) {
+      return contours_[x.contour].size() > contours_[y.contour].size();
+    });
+    taken.assign(pieces.size(), 0);
+    // The pieces by the left side of their box, to visit only those within reach of a seed.
+    thread_local std::vector<int> by_x;
+    by_x.resize(pieces.size());
+    for (int i = 0; i < int(pieces.size()); ++i) by_x[i] = i;
+    std::sort(by_x.begin(), by_x.end(),
+              [&](int x, int y) { return pieces[x].box.x < pieces[y].box.x; });
+    for (int i = 0; i < int(pieces.size()) && int(clusters.size()) < kMaxClusters; ++i) {
+      if (taken[i]) continue;
+      const cv::Rect seed = pieces[i].box;
+      const cv::Rect reach(seed.x - kGap, seed.y - kGap, seed.width + 2 * kGap,
+                           seed.height + 2 * kGap);
+      Cluster cl{{pieces[i].contour}, seed, contours_[pieces[i].contour].size()};
+      // A box that meets the reach starts at most max_large_side px left of it.
+      auto it = std::lower_bound(by_x.begin(), by_x.end(), reach.x - max_large_side,
+                                 [&](int q, int x) { return pieces[q].box.x < x; });
+      for (; it != by_x.end() && pieces[*it].box.x < reach.x + reach.width; ++it) {
+        const int j = *it;
+        if (j == i || taken[j] || (pieces[j].box & reach).area() == 0) continue;
+        const cv::Rect u = cl.box | pieces[j].box;
+        if (std::min(u.width, u.height) > max_small_side ||
+            std::max(u.width, u.height) > max_large_side)
+          continue;
+        cl.members.push_back(pieces[j].contour);
+        cl.box = u;
+        cl.npts += contours_[pieces[j].contour].size();
+        taken[j] = 1;
+      }
+      if (cl.members.size() < 2) continue;
+      taken[i] = 1;
+      const int lo = std::min(cl.box.width, cl.box.height);
+      const int hi = std::max(cl.box.width, cl.box.height);
+      if (lo < min_side || cl.npts < hi + lo / 4) continue;
+      clusters.push_back(std::move(cl));
+    }
+    thread_local std::vector<cv::Point2f> sub, all_pts;
+    // One ElliFit on (a subsample of) the given contours' points; a small, roughly elliptical fit
+    // not already detected proposes the box.
+    auto try_fit = [&](std::span<const int> members, const cv::Rect& box, double max_res,
+                       bool whole) {
+      all_pts.clear();
+      for (int c : members) {
+        const Contour& ct = contours_[c];
+        all_pts.insert(all_pts.end(), pts_.begin() + ct.begin, pts_.begin() + ct.end);
+      }
+      const std::span<const cv::Point2f> all(all_pts);
+      const int n = int(all.size());
       sub.clear();
-      const int stride = std::max(1, (ct.size() + kMaxPts - 1) / kMaxPts);
-      for (int i = 0; i < ct.size(); i += stride) sub.push_back(all[i]);
+      const int stride = std::max(1, (n + kMaxPts - 1) / kMaxPts);
+      for (int i = 0; i < n; i += stride) sub.push_back(all[i]);
       auto e = ellifit(sub);
       if (!e || !(e->b >= 3.5 && e->b < max_b) || !(e->a <= p.max_axis_ratio * e->b) ||
-          !(e->residual < 3 * p.max_residual))
-        continue;
+          !(e->residual < max_res))
+        return;
       bool known = false;
       for (const Ellipse& f : found)
         known |= std::hypot(f.cx - e->cx, f.cy - e->cy) < std::max(1.5, 0.25 * f.b) &&
                  std::fabs(f.a - e->a) < 0.25 * f.a + 1 && std::fabs(f.b - e->b) < 0.25 * f.b + 1;
-      if (known) continue;
+      if (known) return;
       int support = 0;
       e->coverage = ellipse_coverage(*e, all, p.inlier_px, &support);
       e->support = support;
-      if (e->coverage < 0.3) continue;
-      proposals_.push_back({*e, cd.box});
-    }
+      if (e->coverage < 0.3) return;
+      proposals_.push_back({*e, box, whole});
+    };
+    for (const Cand& cd : cands)
+      try_fit(std::span<const int>(&cd.contour, 1), cd.box, 3 * p.max_residual, false);
+    for (const Cluster& cl : clusters) try_fit(cl.members, cl.box, 1.0, true);
   }
   if (proposals_.empty()) return;
   if (!fine_) fine_ = std::make_unique<EllipseDetector>(fine_params(params_, k));
@@ -676,6 +747,13 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     r.width = int(std::ceil(cx + hx + m)) - r.x + 1;
     r.height = int(std::ceil(cy + hy + m)) - r.y + 1;
     r = (r | pr.raw_box) & image;
+    // A cluster's fit is rough (its residual may be large), but its pieces span the ellipse.
+    if (pr.whole) {
+      constexpr int kPad = 4;
+      r = cv::Rect(pr.raw_box.x - kPad, pr.raw_box.y - kPad, pr.raw_box.width + 2 * kPad,
+                   pr.raw_box.height + 2 * kPad) &
+          image;
+    }
     if (r.width < 8 || r.height < 8) continue;
     bool covered = false;
     for (const cv::Rect& q : regions) covered |= (r & q).area() > 0.7 * r.area();

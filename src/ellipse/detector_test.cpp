@@ -280,6 +280,29 @@ TEST(EllipseDetector, FindsSmallThinRingOfAnObliquePad) {
   EXPECT_EQ(found_count, trials);
 }
 
+TEST(EllipseDetector, ContourClustersKeepTheSmallThinRingAndAddNoClutterEllipses) {
+  // Step 7 with refine_clusters: the same oblique pads are still found where they are, and the
+  // clusters' regions add no ellipse to a plain background with a few straight bars.
+  EllipseParams p;
+  p.refine_clusters = true;
+  for (const double theta : {0.0, 0.15, -0.3}) {
+    const Ellipse g = make_ellipse(160.3 + 3 * theta, 120.6, 27.0, 27.0 * 0.2588, theta);
+    const cv::Mat img = render_oblique_pad(g, 140.0, unsigned(31 + 10 * theta));
+    EllipseDetector det(p);
+    const auto found = det.detect(img);
+    const Ellipse* d = find_match(found, g);
+    ASSERT_NE(d, nullptr) << "theta " << theta;
+    EXPECT_LT(std::hypot(d->cx - g.cx, d->cy - g.cy), 0.5) << theta;
+    EXPECT_NEAR(d->b, g.b, 1.0);
+  }
+  cv::Mat bars(240, 320, CV_8U, cv::Scalar(150));
+  for (int i = 0; i < 6; ++i)
+    cv::rectangle(bars, cv::Rect(20 + 45 * i, 40 + 20 * (i % 3), 6 + 3 * i, 60), cv::Scalar(40),
+                  cv::FILLED);
+  EllipseDetector det(p);
+  EXPECT_TRUE(det.detect(bars).empty());
+}
+
 TEST(EllipseParams, Validate) {
   EXPECT_EQ(EllipseParams{}.validate(), "");
   EllipseParams p;

@@ -69,6 +69,10 @@ struct EllipseParams {
   int refine_upsample = 2;         ///< region upsampling factor; 0 or 1 = no second pass
   double refine_max_b_px = 10.0;   ///< candidates with b below this get the second pass [px]
   int refine_max_regions = 4;      ///< at most this many regions per frame
+  /// Step 7 also proposes regions from clusters of neighbouring short contours (a ring at b of
+  /// 5-8 px broken into fragments). Off by default: eval detect --n 600 --seed 1 5-8 px recall
+  /// 57 -> 62 of 82 frames, but step 7 about twice as slow (bench detect refine ~0.6 -> ~1.3 ms).
+  bool refine_clusters = false;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
 
@@ -120,6 +124,7 @@ class EllipseDetector {
   struct Proposal {
     Ellipse e;         ///< output coordinates
     cv::Rect raw_box;  ///< its arcs' pixels in the input image
+    bool whole = false;  ///< raw_box holds the whole ellipse (a cluster of contours around it)
   };
 
   void detect_edges(const cv::Mat& gray, EllipseStats& st);
