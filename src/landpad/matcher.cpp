@@ -1,6 +1,7 @@
 #include "alight/landpad/matcher.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 #include "alight/core/landpad_design.h"
@@ -340,19 +341,45 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     }
   };
   // Grey-level NCC with the reference (1 = black, hence the sign), over every stride-th pixel
-  // of the disc (float sums: a few thousand values of at most 255 x 1).
-  auto grey_ncc = [&](double yaw_deg, size_t stride) {
-    float sv = 0, svv = 0, svr = 0;
-    rotated(yaw_deg, 0, stride, [&](size_t m, float v) {
-      sv += v;
-      svv += v * v;
-      svr += v * ref_centered_inner_[m];
-    });
+  // of the disc (float sums: a few thousand values of at most 255 x 1). K yaws are scored in one
+  // pass over the pixels: each keeps its own sums in the same order as a pass of its own would
+  // (identical scores), and the K independent chains of float additions overlap instead of
+  // waiting on each other.
+  auto grey_ncc_n = [&]<size_t K>(const std::array<double, K>& yaws_deg, size_t stride) {
+    std::array<float, K> cy, sy, sv, svv, svr;
+    for (size_t a = 0; a < K; ++a) {
+      cy[a] = static_cast<float>(std::cos(deg2rad(yaws_deg[a])));
+      sy[a] = static_cast<float>(std::sin(deg2rad(yaws_deg[a])));
+      sv[a] = svv[a] = svr[a] = 0.0f;
+    }
+    for (size_t m = 0; m < inner_idx_.size(); m += stride) {
+      const float x = inner_x_[m], y = inner_y_[m], r = ref_centered_inner_[m];
+      for (size_t a = 0; a < K; ++a) {
+        const float jb = (cy[a] * x - sy[a] * y) * inv_step + c0f;  // in the base patch
+        const float ib = c0f - (sy[a] * x + cy[a] * y) * inv_step;
+        const int j0 = static_cast<int>(jb), i0 = static_cast<int>(ib);  // positive: inside
+        const float fx = jb - static_cast<float>(j0), fy = ib - static_cast<float>(i0);
+        const float* r0 = &base[static_cast<size_t>(i0) * N + j0];
+        const float* r1 = r0 + N;
+        const float top = r0[0] + fx * (r0[1] - r0[0]);
+        const float bot = r1[0] + fx * (r1[1] - r1[0]);
+        const float v = top + fy * (bot - top);
+        sv[a] += v;
+        svv[a] += v * v;
+        svr[a] += v * r;
+      }
+    }
     const auto& rs = ref_sums_[stride == 1 ? 0 : stride == 2 ? 1 : 2];
     const double n = rs[0];
-    const double var_v = double(svv) - double(sv) * sv / n, var_r = rs[2] - rs[1] * rs[1] / n;
-    if (!(var_v > 1e-6 && var_r > 1e-12)) return 0.0;
-    return -(double(svr) - double(sv) * rs[1] / n) / std::sqrt(var_v * var_r);
+    const double var_r = rs[2] - rs[1] * rs[1] / n;
+    std::array<double, K> scores;
+    for (size_t a = 0; a < K; ++a) {
+      const double var_v = double(svv[a]) - double(sv[a]) * sv[a] / n;
+      scores[a] = var_v > 1e-6 && var_r > 1e-12
+                   ? -(double(svr[a]) - double(sv[a]) * rs[1] / n) / std::sqrt(var_v * var_r)
+                   : 0.0;
+    }
+    return scores;
   };
   double yaw0_deg = *alpha - 90.0;
   if (params_.refine_range_deg > 0.0) {
@@ -360,28 +387,46 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     // degrees), then a coarse scan (every 4th pixel) and two halvings around the better one
     // (every 2nd, then every pixel), a parabola through the last three samples.
     // (The hypothesis' score is the coarse scan's centre sample: computed once.)
-    const double s_alt = grey_ncc(yaw0_deg + 90.0, 4), s_hyp = grey_ncc(yaw0_deg, 4);
+    const auto s_pair = grey_ncc_n(std::array<double, 2>{yaw0_deg + 90.0, yaw0_deg}, 4);
+    const double s_alt = s_pair[0], s_hyp = s_pair[1];
     double s_centre = s_hyp;
     if (s_alt > s_hyp) yaw0_deg += 90.0, s_centre = s_alt;
     const double range = params_.refine_range_deg;
     const int coarse_n = std::max(1, static_cast<int>(std::ceil(range / 5.0)));
     const double coarse_step = range / coarse_n;
+    // The coarse samples k = -coarse_n..coarse_n (k = 0 known), three per pass.
+    thread_local std::vector<double> coarse;
+    coarse.assign(2 * static_cast<size_t>(coarse_n) + 1, s_centre);
+    for (int k = -coarse_n; k <= coarse_n;) {
+      std::array<int, 3> ks{};
+      size_t cnt = 0;
+      for (; k <= coarse_n && cnt < 3; ++k)
+        if (k != 0) ks[cnt++] = k;
+      if (cnt == 0) break;
+      for (size_t c = cnt; c < 3; ++c) ks[c] = ks[0];  // padding: a repeated sample
+      const auto sc = grey_ncc_n(std::array<double, 3>{yaw0_deg + ks[0] * coarse_step,
+                                                       yaw0_deg + ks[1] * coarse_step,
+                                                       yaw0_deg + ks[2] * coarse_step},
+                                 4);
+      for (size_t c = 0; c < cnt; ++c) coarse[static_cast<size_t>(ks[c] + coarse_n)] = sc[c];
+    }
     double best = yaw0_deg, best_s = -2.0;
     for (int k = -coarse_n; k <= coarse_n; ++k) {
-      const double y = yaw0_deg + k * coarse_step;
-      const double sc = k == 0 ? s_centre : grey_ncc(y, 4);
-      if (sc > best_s) best_s = sc, best = y;
+      const double sc = coarse[static_cast<size_t>(k + coarse_n)];
+      if (sc > best_s) best_s = sc, best = yaw0_deg + k * coarse_step;
     }
     if (best_s < params_.refine_min_grey_ncc) {
       yaw0_deg = best;  // no pad: the fine steps are skipped
     } else {
       double h = 0.5 * coarse_step;
-      best_s = grey_ncc(best, 2);
-      const double sm1 = grey_ncc(best - h, 2), sp1 = grey_ncc(best + h, 2);
+      const auto s2 = grey_ncc_n(std::array<double, 3>{best, best - h, best + h}, 2);
+      best_s = s2[0];
+      const double sm1 = s2[1], sp1 = s2[2];
       if (sm1 > best_s && sm1 >= sp1) best -= h;
       else if (sp1 > best_s) best += h;
       h *= 0.5;
-      const double s0 = grey_ncc(best, 1), sm = grey_ncc(best - h, 1), sp = grey_ncc(best + h, 1);
+      const auto s1 = grey_ncc_n(std::array<double, 3>{best, best - h, best + h}, 1);
+      const double s0 = s1[0], sm = s1[1], sp = s1[2];
       const double den = sm - 2.0 * s0 + sp;
       if (den < 0.0) best += std::clamp(0.5 * h * (sm - sp) / den, -h, h);
       else if (sm > s0 || sp > s0) best += sm > sp ? -h : h;
