@@ -92,6 +92,9 @@ LandpadMatcher::LandpadMatcher(const LandpadMatchParams& params) : params_(param
         inner_idx_.push_back(i * N + j);
         inner_x_.push_back(static_cast<float>(x));
         inner_y_.push_back(static_cast<float>(y));
+        inner_xd_.push_back(x);
+        inner_yd_.push_back(y);
+        inner_quarter_idx_.push_back((N - 1 - j) * N + i);
       }
     }
   }
@@ -251,10 +254,7 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   out.evaluated = true;
 
   // Step 2: Otsu's threshold over the disc (ring + interior: bimodal for any ringed marker).
-  thread_local std::vector<float> disc_values;
-  disc_values.clear();
-  for (const int k : disc_idx_) disc_values.push_back(base[k]);
-  const auto otsu = landpad_steps::otsu_threshold(disc_values);
+  const auto otsu = landpad_steps::otsu_threshold(base.data(), disc_idx_);
   if (!otsu.valid || otsu.mean_bright - otsu.mean_dark < params_.min_contrast) {
     out.score = 0.0;
     return out;
@@ -287,10 +287,11 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     double m00 = 0, m10 = 0, m01 = 0, m20 = 0, m02 = 0, m11 = 0;
     const float inv_contrast = 1.0f / contrast;
     const float bright = static_cast<float>(otsu.mean_bright);
-    for (const int k : inner_idx_) {
-      const float w = std::clamp((bright - base[k]) * inv_contrast, 0.0f, 1.0f);
+    // (inner_xd_, inner_yd_: (j - c0) step and (c0 - i) step of the pixel, precomputed.)
+    for (size_t m = 0; m < inner_idx_.size(); ++m) {
+      const float w = std::clamp((bright - base[inner_idx_[m]]) * inv_contrast, 0.0f, 1.0f);
       if (w <= 0.0f) continue;
-      const double x = (k % N - c0) * step, y = (c0 - k / N) * step;
+      const double x = inner_xd_[m], y = inner_yd_[m];
       m00 += w;
       m10 += w * x;
       m01 += w * y;
@@ -445,9 +446,8 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   for (int hyp = 0; hyp < 2; ++hyp) {
     double dot = 0.0, n_black = 0.0;
     for (size_t m = 0; m < inner_idx_.size(); ++m) {
-      const int k = inner_idx_[m];
       // hyp 1: quarter turn, P2(i, j) = P1(N - 1 - j, i).
-      const float v = hyp == 0 ? rot[k] : rot[static_cast<size_t>(N - 1 - k % N) * N + k / N];
+      const float v = rot[hyp == 0 ? inner_idx_[m] : inner_quarter_idx_[m]];
       if (v < thr) {
         dot += ref_centered_inner_[m];
         n_black += 1.0;

@@ -5,15 +5,13 @@
 
 namespace alight::landpad_steps {
 
-OtsuResult otsu_threshold(const std::vector<float>& values) {
+namespace {
+
+inline int otsu_bin(float v) { return static_cast<int>(std::fmin(255.0f, std::fmax(0.0f, v)) + 0.5f); }
+
+// Otsu's threshold from the 256-bin histogram of n values.
+OtsuResult otsu_from_histogram(const std::array<double, 256>& hist, double n) {
   OtsuResult r;
-  if (values.empty()) return r;
-  std::array<double, 256> hist{};
-  for (const float v : values) {
-    const int b = static_cast<int>(std::fmin(255.0f, std::fmax(0.0f, v)) + 0.5f);
-    hist[b] += 1.0;
-  }
-  const double n = static_cast<double>(values.size());
   double sum_all = 0.0;
   for (int i = 0; i < 256; ++i) sum_all += i * hist[i];
   // Maximise the between-class variance; where it is flat (empty bins between well separated
@@ -39,6 +37,31 @@ OtsuResult otsu_threshold(const std::vector<float>& values) {
   }
   r.threshold = 0.5 * (t_lo + t_hi);
   return r;
+}
+
+}  // namespace
+
+OtsuResult otsu_threshold(const std::vector<float>& values) {
+  if (values.empty()) return {};
+  std::array<double, 256> hist{};
+  for (const float v : values) hist[otsu_bin(v)] += 1.0;
+  return otsu_from_histogram(hist, static_cast<double>(values.size()));
+}
+
+OtsuResult otsu_threshold(const float* base, std::span<const int> idx) {
+  if (idx.empty()) return {};
+  // Counts in four interleaved integer histograms (neighbouring pixels often share a bin: one
+  // histogram would chain each increment on the previous one's store). Exact integer counts,
+  // so the same histogram as the double one above.
+  std::array<std::array<int, 256>, 4> part{};
+  size_t k = 0;
+  for (; k + 4 <= idx.size(); k += 4)
+    for (size_t q = 0; q < 4; ++q) ++part[q][otsu_bin(base[idx[k + q]])];
+  for (; k < idx.size(); ++k) ++part[0][otsu_bin(base[idx[k]])];
+  std::array<double, 256> hist;
+  for (int b = 0; b < 256; ++b)
+    hist[b] = static_cast<double>(part[0][b] + part[1][b] + part[2][b] + part[3][b]);
+  return otsu_from_histogram(hist, static_cast<double>(idx.size()));
 }
 
 double normalized_cross_correlation(const float* a, const float* b, std::size_t n) {
@@ -73,9 +96,9 @@ double wrap180(double a) {
 
 std::optional<double> dominant_line_angle_deg(const std::vector<LineVote>& votes, int bins,
                                               int refine_iterations) {
-  if (votes.empty() || bins <= 0) return std::nullopt;
+  if (votes.empty() || bins <= 0 || bins > 180) return std::nullopt;
   const double width = 180.0 / bins;
-  std::vector<double> weight(bins, 0.0), sum(bins, 0.0);
+  std::array<double, 180> weight{}, sum{};  // bins <= 180 (checked above)
   for (const auto& v : votes) {
     if (!(v.weight > 0.0)) continue;
     const double a = wrap180(v.angle_deg);

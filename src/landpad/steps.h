@@ -3,6 +3,7 @@
 
 #include <cstddef>
 #include <optional>
+#include <span>
 #include <vector>
 
 namespace alight::landpad_steps {
@@ -16,6 +17,8 @@ struct OtsuResult {
   double mean_bright = 0.0;
 };
 OtsuResult otsu_threshold(const std::vector<float>& values);
+/// The same for the values base[idx[k]] (no copy of them).
+OtsuResult otsu_threshold(const float* base, std::span<const int> idx);
 
 /// Normalised cross-correlation of two equally long sequences, in [-1, 1]; 0 if either is
 /// constant (no structure to correlate).
@@ -33,7 +36,7 @@ struct LineVote {
 /// `refine_iterations` > 0 the mean is recomputed over the window of one bin width centred on
 /// the previous estimate (taken circularly modulo 180), which removes the bias when the true
 /// angle lies near a bin edge and the votes split between two bins. Result in [0, 180), nothing
-/// without votes.
+/// without votes or with bins outside [1, 180].
 std::optional<double> dominant_line_angle_deg(const std::vector<LineVote>& votes, int bins = 18,
                                               int refine_iterations = 0);
 

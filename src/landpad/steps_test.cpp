@@ -41,6 +41,29 @@ TEST(Otsu, ConstantAndEmptyAreInvalid) {
   EXPECT_FALSE(otsu_threshold({}).valid);
 }
 
+TEST(Otsu, IndexedValuesGiveTheSameResult) {
+  // The indexed form (values base[idx[k]], no copy) must agree exactly with the vector form,
+  // including values outside [0, 255] and a count that is no multiple of 4.
+  std::mt19937 rng(7);
+  std::normal_distribution<float> dark(30.0f, 20.0f), bright(190.0f, 40.0f);
+  std::vector<float> base(1000);
+  for (size_t i = 0; i < base.size(); ++i) base[i] = i % 3 == 0 ? dark(rng) : bright(rng);
+  std::vector<int> idx;
+  std::vector<float> picked;
+  for (int i = 0; i < 999; i += 1 + i % 4) {
+    idx.push_back(i);
+    picked.push_back(base[i]);
+  }
+  ASSERT_NE(idx.size() % 4, 0u);
+  const OtsuResult a = otsu_threshold(picked), b = otsu_threshold(base.data(), idx);
+  ASSERT_TRUE(a.valid);
+  EXPECT_EQ(a.valid, b.valid);
+  EXPECT_EQ(a.threshold, b.threshold);
+  EXPECT_EQ(a.mean_dark, b.mean_dark);
+  EXPECT_EQ(a.mean_bright, b.mean_bright);
+  EXPECT_FALSE(otsu_threshold(base.data(), std::span<const int>()).valid);
+}
+
 TEST(Ncc, KnownValues) {
   const std::vector<float> a{1, 2, 3, 4, 5, 6};
   std::vector<float> b, neg, ortho{1, -1, 1, -1, 1, -1};

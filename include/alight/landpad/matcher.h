@@ -103,6 +103,9 @@ class LandpadMatcher {
   /// Patch pixels inside the disc of radius 1 (Otsu) and inside inner_radius_r (NCC, lines).
   std::vector<int> disc_idx_, inner_idx_;
   std::vector<float> inner_x_, inner_y_;   ///< pad coordinates (units of r) of inner_idx_
+  std::vector<double> inner_xd_, inner_yd_;  ///< the same in double (exact: half-integer x step)
+  /// Patch index of inner_idx_[m] turned a quarter: P2(i, j) = P1(N - 1 - j, i).
+  std::vector<int> inner_quarter_idx_;
   std::vector<float> ref_centered_inner_;  ///< reference minus its mean, over inner_idx_
   double ref_norm_inner_ = 0.0;            ///< sqrt(sum of squares) of the above
   /// Count, sum and sum of squares of ref_centered_inner_ over every 1st, 2nd, 4th element.
