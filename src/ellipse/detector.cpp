@@ -313,6 +313,36 @@ bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts, Ellip
 // backward from the first arc's start, accepting a neighbour if the end points are close, the
 // tangents agree, the group stays convex (turning below a full turn) and ElliFit on the union
 // still has rho below the threshold; then validates each group's ellipse.
+void EllipseDetector::PairFitCache::clear() {
+  count = 0;
+  if (++gen == 0) {  // wrapped: forget every slot once
+    for (Slot& sl : slots) sl.gen = 0;
+    gen = 1;
+  }
+}
+
+std::pair<std::optional<Ellipse>*, bool> EllipseDetector::PairFitCache::find_or_insert(uint64_t key) {
+  if (2 * (count + 1) > slots.size()) {  // keep the load at most 1/2: rehash the live entries
+    std::vector<Slot> old = std::move(slots);
+    slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
+    count = 0;
+    for (Slot& sl : old)
+      if (sl.gen == gen) *find_or_insert(sl.key).first = std::move(sl.fit);
+  }
+  const size_t mask = slots.size() - 1;  // a power of two
+  for (size_t i = (key * 0x9E3779B97F4A7C15ull) >> 32 & mask;; i = (i + 1) & mask) {
+    Slot& sl = slots[i];
+    if (sl.gen != gen) {
+      sl.key = key;
+      sl.gen = gen;
+      sl.fit.reset();
+      ++count;
+      return {&sl.fit, true};
+    }
+    if (sl.key == key) return {&sl.fit, false};
+  }
+}
+
 void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& st) {
   const EllipseParams& p = params_;
   const int na = int(arcs_.size());
@@ -423,13 +453,13 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
             const int lo_arc = std::min(group_[0], cands[c].arc);
             const int hi_arc = std::max(group_[0], cands[c].arc);
             const uint64_t key = (uint64_t(uint32_t(lo_arc)) << 32) | uint32_t(hi_arc);
-            auto [it, inserted] = pair_fits_.try_emplace(key);
+            auto [fit, inserted] = pair_fits_.find_or_insert(key);
             if (inserted) {
               gather(group_, cands[c].arc, kMaxGrowFitPoints);
               ++st.fits;
-              it->second = ellifit(fit_pts_);
+              *fit = ellifit(fit_pts_);
             }
-            e = it->second;
+            e = *fit;
           } else {
             gather(group_, cands[c].arc, kMaxGrowFitPoints);
             ++st.fits;

@@ -27,7 +27,6 @@
 #include <memory>
 #include <optional>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "alight/ellipse/contours.h"
@@ -150,7 +149,22 @@ class EllipseDetector {
   std::vector<char> used_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
-  std::unordered_map<uint64_t, std::optional<Ellipse>> pair_fits_;  ///< two-arc fits, by arc pair
+  /// Two-arc fits of one frame, by arc pair: open addressing in a table kept across frames (a
+  /// new frame bumps the generation instead of freeing entries; no allocation per entry).
+  struct PairFitCache {
+    struct Slot {
+      uint64_t key = 0;
+      uint32_t gen = 0;  ///< the entry is live iff gen equals the cache's
+      std::optional<Ellipse> fit;
+    };
+    std::vector<Slot> slots;
+    uint32_t gen = 1;
+    size_t count = 0;
+    void clear();
+    /// The entry of key, and whether it was just inserted (its fit then still to be set).
+    std::pair<std::optional<Ellipse>*, bool> find_or_insert(uint64_t key);
+  };
+  PairFitCache pair_fits_;
   std::vector<Proposal> proposals_;
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
