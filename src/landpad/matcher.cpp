@@ -324,22 +324,24 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   // alternative hypothesis (the crossbar's direction won) is the exact quarter turn of it.
   const float inv_step = static_cast<float>(1.0 / step);
   const float c0f = static_cast<float>(c0);
+  // The base patch at pad point (x, y) (pad pixels from the centre) turned by (cy, sy) = (cos,
+  // sin) of the yaw: bilinear, always inside (the base patch has a margin).
+  auto sample_turned = [&](float cy, float sy, float x, float y) {
+    const float jb = (cy * x - sy * y) * inv_step + c0f;  // in the base patch
+    const float ib = c0f - (sy * x + cy * y) * inv_step;
+    const int j0 = static_cast<int>(jb), i0 = static_cast<int>(ib);  // positive: inside
+    const float fx = jb - static_cast<float>(j0), fy = ib - static_cast<float>(i0);
+    const float* r0 = &base[static_cast<size_t>(i0) * N + j0];
+    const float* r1 = r0 + N;
+    const float top = r0[0] + fx * (r0[1] - r0[0]);
+    const float bot = r1[0] + fx * (r1[1] - r1[0]);
+    return top + fy * (bot - top);
+  };
   // The base patch rotated by yaw, sampled at inner_idx_[m] for m = first, first + stride, ...
   auto rotated = [&](double yaw_deg, size_t first, size_t stride, auto&& sink) {
     const float cy = static_cast<float>(std::cos(deg2rad(yaw_deg)));
     const float sy = static_cast<float>(std::sin(deg2rad(yaw_deg)));
-    for (size_t m = first; m < inner_idx_.size(); m += stride) {
-      const float x = inner_x_[m], y = inner_y_[m];
-      const float jb = (cy * x - sy * y) * inv_step + c0f;  // in the base patch
-      const float ib = c0f - (sy * x + cy * y) * inv_step;
-      const int j0 = static_cast<int>(jb), i0 = static_cast<int>(ib);  // positive: inside
-      const float fx = jb - static_cast<float>(j0), fy = ib - static_cast<float>(i0);
-      const float* r0 = &base[static_cast<size_t>(i0) * N + j0];
-      const float* r1 = r0 + N;
-      const float top = r0[0] + fx * (r0[1] - r0[0]);
-      const float bot = r1[0] + fx * (r1[1] - r1[0]);
-      sink(m, top + fy * (bot - top));
-    }
+    for (size_t m = first; m < inner_idx_.size(); m += stride) sink(m, sample_turned(cy, sy, inner_x_[m], inner_y_[m]));
   };
   // Grey-level NCC with the reference (1 = black, hence the sign), over every stride-th pixel
   // of the disc (float sums: a few thousand values of at most 255 x 1). K yaws are scored in one
@@ -356,15 +358,7 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     for (size_t m = 0; m < inner_idx_.size(); m += stride) {
       const float x = inner_x_[m], y = inner_y_[m], r = ref_centered_inner_[m];
       for (size_t a = 0; a < K; ++a) {
-        const float jb = (cy[a] * x - sy[a] * y) * inv_step + c0f;  // in the base patch
-        const float ib = c0f - (sy[a] * x + cy[a] * y) * inv_step;
-        const int j0 = static_cast<int>(jb), i0 = static_cast<int>(ib);  // positive: inside
-        const float fx = jb - static_cast<float>(j0), fy = ib - static_cast<float>(i0);
-        const float* r0 = &base[static_cast<size_t>(i0) * N + j0];
-        const float* r1 = r0 + N;
-        const float top = r0[0] + fx * (r0[1] - r0[0]);
-        const float bot = r1[0] + fx * (r1[1] - r1[0]);
-        const float v = top + fy * (bot - top);
+        const float v = sample_turned(cy[a], sy[a], x, y);
         sv[a] += v;
         svv[a] += v * v;
         svr[a] += v * r;
