@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <ctime>
+#include <opencv2/imgproc.hpp>
 #include <random>
 
 #include "../pose/pose_test_util.h"
@@ -12,7 +13,6 @@
 #include "alight/pose/conic.h"
 #include "alight/pose/disambiguation.h"
 #include "render_test_util.h"
-#include <opencv2/imgproc.hpp>
 
 namespace alight {
 namespace {
@@ -229,22 +229,10 @@ TEST(Matcher, SmallPadsStillMatch) {
 
 TEST(Matcher, RejectsDistractors) {
   const LandpadMatcher matcher;
-  struct Named {
-    const char* name;
-    test::PadDesign design;
-  };
-  const std::vector<Named> designs{
-      {"ring", test::design_ring},
-      {"disc", test::design_disc},
-      {"X", test::design_x},
-      {"A", test::design_a},
-      {"T", test::design_t},
-      {"O", test::design_o},
-      {"double ring", test::design_double_ring},
-      {"texture in ring", test::design_random_texture(5, true)},
-      {"texture", test::design_random_texture(6, false)},
-      {"texture 2", test::design_random_texture(7, true)},
-  };
+  std::vector<test::NamedDesign> designs = test::ring_distractors();
+  designs.push_back({"texture in ring", test::design_random_texture(5, true)});
+  designs.push_back({"texture", test::design_random_texture(6, false)});
+  designs.push_back({"texture 2", test::design_random_texture(7, true)});
   std::mt19937 rng(404);
   std::vector<test::PadView> views;
   while (views.size() < 40) {
@@ -310,19 +298,14 @@ TEST(Matcher, SmallVeryObliquePadWithBlur) {
     EXPECT_LT(e, 5.0) << "view " << views[i].viewing_angle_deg;
   }
   std::sort(yaw_err.begin(), yaw_err.end());
-  std::printf("b 8-10.5 px, view 72-78 deg, blur 0.8 px: %d / %zu verified, score min %.3f, yaw "
-              "error median %.2f max %.2f deg\n",
-              ok, views.size(), min_score, yaw_err[yaw_err.size() / 2], yaw_err.back());
+  std::printf(
+      "b 8-10.5 px, view 72-78 deg, blur 0.8 px: %d / %zu verified, score min %.3f, yaw "
+      "error median %.2f max %.2f deg\n",
+      ok, views.size(), min_score, yaw_err[yaw_err.size() / 2], yaw_err.back());
   EXPECT_GE(ok, static_cast<int>(views.size()) - 1);
-  for (const auto& [name, design] : std::vector<std::pair<const char*, test::PadDesign>>{
-           {"ring", test::design_ring},
-           {"disc", test::design_disc},
-           {"X", test::design_x},
-           {"A", test::design_a},
-           {"T", test::design_t},
-           {"O", test::design_o},
-           {"double ring", test::design_double_ring},
-           {"texture in ring", test::design_random_texture(5, true)}}) {
+  std::vector<test::NamedDesign> distractors = test::ring_distractors();
+  distractors.push_back({"texture in ring", test::design_random_texture(5, true)});
+  for (const auto& [name, design] : distractors) {
     double worst = -1.0;
     for (size_t i = 0; i < views.size(); ++i) {
       const auto m = run(views[i], design, static_cast<unsigned>(100 + i));

@@ -144,6 +144,22 @@ inline bool design_double_ring(double x, double y) {
   const double rho = std::hypot(x, y);
   return ring(x, y) || (rho >= 0.55 && rho <= 0.7);
 }
+/// A design with the name the tests print.
+struct NamedDesign {
+  const char* name;
+  PadDesign design;
+};
+/// The pad-like distractors of the eval's cluttered scene: a plain ring, a disc, and rings with
+/// another letter or a second ring inside.
+inline std::vector<NamedDesign> ring_distractors() {
+  return {{"ring", design_ring},
+          {"disc", design_disc},
+          {"X", design_x},
+          {"A", design_a},
+          {"T", design_t},
+          {"O", design_o},
+          {"double ring", design_double_ring}};
+}
 /// A ring filled with a random blob texture (seeded, deterministic).
 inline PadDesign design_random_texture(unsigned seed, bool with_ring) {
   std::mt19937 rng(seed);

@@ -114,15 +114,7 @@ TEST(PadDetectorSmall, RejectsDistractorsOfTheSameSize) {
   PadDetector det(cam, CameraId::kFront);
   DetectContext ctx;
   ctx.attitude = EulerRpy{};
-  const std::vector<std::pair<const char*, test::PadDesign>> designs = {
-      {"ring", test::design_ring},
-      {"disc", test::design_disc},
-      {"X", test::design_x},
-      {"A", test::design_a},
-      {"T", test::design_t},
-      {"O", test::design_o},
-      {"double ring", test::design_double_ring}};
-  for (const auto& [name, design] : designs) {
+  for (const auto& [name, design] : test::ring_distractors()) {
     for (const double ahead : {2.6, 3.3}) {
       for (const double yaw : {0.0, 60.0, 120.0}) {
         const View v = floor_view(ahead, 0.25 * ahead, 0.0, yaw);
