@@ -10,7 +10,7 @@ alight_add_module(ardrone
   PRIVATE_DEPS PkgConfig::FFMPEG opencv_imgproc)
 alight_add_test(ardrone_test
   SOURCES at_command_test.cpp navdata_test.cpp pave_test.cpp h264_test.cpp capture_test.cpp at_scheduler_test.cpp
-          link_clock_test.cpp driver_test.cpp flight_recording_test.cpp
+          link_clock_test.cpp input_decoder_test.cpp driver_test.cpp flight_recording_test.cpp
   DEPS alight::ardrone opencv_imgproc)
 
 # Fuzz builds (clang): coverage instrumentation and sanitizers on the parsers themselves.

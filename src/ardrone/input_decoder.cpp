@@ -36,6 +36,7 @@ void InputDecoder::on_at_sent(std::string_view datagram, TimeNs t_sent_ns) {
       if (id != requested_camera_) {
         requested_camera_ = id;
         switch_phase_ = SwitchPhase::kAwaitAck;
+        switch_sent_ns_ = t_sent_ns;  // frames captured from now on may show either camera
       }
     }
   }
@@ -93,6 +94,17 @@ std::vector<VideoFrame> InputDecoder::on_video_frame(const PaveHeader& header,
   stats_.video_delay_ms = ns_to_ms(t_arrival_ns - t_capture);
 
   std::vector<VideoFrame> out;
+  if (switch_phase_ == SwitchPhase::kAwaitAck && t_capture >= switch_sent_ns_) {
+    // The drone may already stream the new camera while its ack is still on the way (the video
+    // link can be faster than the navdata one): neither label is safe, so the frame is dropped.
+    // Without an ack for switch_give_up_ns, the switch is taken as done, the IDR wait follows.
+    if (t_arrival_ns - switch_sent_ns_ <= params_.switch_give_up_ns) {
+      stats_.frames_dropped += pictures.size();
+      return out;
+    }
+    switch_phase_ = SwitchPhase::kAwaitIdr;
+    switch_ack_capture_ns_ = switch_sent_ns_;
+  }
   if (switch_phase_ == SwitchPhase::kAwaitIdr) {
     const bool idr = header.frame_type == static_cast<std::uint8_t>(PaveFrameType::kIdr);
     const bool stale_wait = t_arrival_ns - switch_ack_capture_ns_ > params_.switch_give_up_ns;

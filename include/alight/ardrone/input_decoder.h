@@ -13,9 +13,11 @@
 //   trip); a CONFIG video:video_channel that changes the camera starts a switch.
 // - PaVE frames with their decoded pictures -> capture time from the PaVE timestamp (ms) mapped
 //   through the navdata clock when it agrees with the arrival (same drone clock, delay within
-//   0-1 s), else through the video LinkClock; the camera label: the old camera's until the
-//   switch's CONFIG is acknowledged, then nothing until the first IDR frame captured after the
-//   ack (the drone restarts its encoder), which starts the new camera's label (or 3 s later).
+//   0-1 s), else through the video LinkClock; the camera label: the old camera's for frames
+//   captured before the switch's CONFIG first went out; nothing for frames captured after it
+//   until the ack arrives (the new picture can overtake the ack), then nothing until the first
+//   IDR frame captured after the ack (the drone restarts its encoder), which starts the new
+//   camera's label. Without an ack or an IDR, the label changes 3 s after the send or the ack.
 
 #include <optional>
 #include <span>
@@ -35,13 +37,13 @@ struct InputDecoderParams {
   CameraId initial_camera = CameraId::kFront;     ///< what the stream shows at the start
   TimeNs navdata_prior_delay_ns = 10 * kNsPerMs;  ///< one-way, before a round trip was measured
   TimeNs video_prior_delay_ns = 60 * kNsPerMs;    ///< encoding + link, when the clocks disagree
-  TimeNs switch_give_up_ns = 3 * kNsPerSecond;    ///< no IDR after a switch's ack: relabel anyway
+  TimeNs switch_give_up_ns = 3 * kNsPerSecond;    ///< no ack / no IDR after a switch: go on anyway
 };
 
 struct InputDecoderStats {
   NavdataReceiverStats navdata;
   std::uint64_t frames_delivered = 0;
-  std::uint64_t frames_dropped = 0;  ///< between a camera switch's ack and the next IDR
+  std::uint64_t frames_dropped = 0;  ///< between a camera switch's CONFIG and the next IDR
   double navdata_delay_ms = 0.0;     ///< last estimated capture -> arrival
   double video_delay_ms = 0.0;
   bool navdata_round_trip = false;  ///< the navdata clock has a round-trip bound
@@ -89,6 +91,7 @@ class InputDecoder {
   std::string config_in_flight_;          ///< "key=value"
   CameraId requested_camera_, streaming_camera_;
   SwitchPhase switch_phase_ = SwitchPhase::kIdle;
+  TimeNs switch_sent_ns_ = 0;         ///< first send of the switch's CONFIG (ground clock)
   TimeNs switch_ack_capture_ns_ = 0;  ///< capture time of the packet that acknowledged a switch
 };
 

@@ -1,0 +1,95 @@
+// The input decoder's camera labels around a switch, on hand-made packets with known capture
+// times (ground clock = drone clock - 1000 s, 2 ms navdata link delay).
+#include "alight/ardrone/input_decoder.h"
+
+#include <gtest/gtest.h>
+
+#include "alight/ardrone/at_command.h"
+#include "alight/ardrone/navdata.h"
+
+namespace alight::ardrone {
+namespace {
+
+constexpr TimeNs kDroneClockOffsetNs = 1000 * kNsPerSecond;
+constexpr TimeNs kNavdataLinkNs = 2 * kNsPerMs;
+
+class Link {
+ public:
+  /// One navdata packet captured at t_capture_ns (ground clock); ack sets state bit 6.
+  void navdata(TimeNs t_capture_ns, bool ack) {
+    NavdataPacket p;
+    p.sequence = sequence_++;
+    p.state = ack ? state_bits::kCommandAck : 0u;
+    p.demo = NavdataDemo{};
+    p.time_raw = navdata_time_raw(ns_to_s(t_capture_ns + kDroneClockOffsetNs));
+    ASSERT_TRUE(decoder.on_navdata(encode_navdata(p), t_capture_ns + kNavdataLinkNs));
+  }
+  /// One decoded picture captured at t_capture_ns, arriving at t_arrival_ns.
+  std::vector<VideoFrame> frame(TimeNs t_capture_ns, TimeNs t_arrival_ns, bool idr) {
+    PaveHeader h;
+    h.frame_number = ++frame_number_;
+    h.timestamp_ms = static_cast<std::uint32_t>((t_capture_ns + kDroneClockOffsetNs) / kNsPerMs);
+    h.frame_type = static_cast<std::uint8_t>(idr ? PaveFrameType::kIdr : PaveFrameType::kP);
+    std::vector<cv::Mat> pictures{cv::Mat(8, 8, CV_8UC1, cv::Scalar(0))};
+    return decoder.on_video_frame(h, std::move(pictures), t_arrival_ns);
+  }
+  void send_switch(CameraId id, TimeNs t_sent_ns) {
+    decoder.on_at_sent(encoder_.config(kVideoChannelKey, video_channel_value(id)), t_sent_ns);
+  }
+
+  InputDecoder decoder;
+
+ private:
+  AtEncoder encoder_;
+  std::uint32_t sequence_ = 1;
+  std::uint32_t frame_number_ = 0;
+};
+
+TimeNs ms(double v) { return static_cast<TimeNs>(v * kNsPerMs); }
+
+// GIVEN a switch to the bottom camera WHEN a frame captured after the CONFIG went out arrives
+// before the navdata that acknowledges it THEN it is dropped, never labelled as the front camera;
+// a frame captured before the CONFIG keeps the front label; the first IDR after the ack is bottom.
+TEST(InputDecoder, AFrameThatOvertakesTheSwitchAckIsNeverMislabelled) {
+  Link link;
+  for (int i = 0; i <= 20; ++i) link.navdata(ms(5.0 * i), false);  // clock synced, 0-100 ms
+  link.send_switch(CameraId::kBottom, ms(100));
+  EXPECT_EQ(link.decoder.requested_camera(), CameraId::kBottom);
+
+  // Without a round trip yet, the navdata clock takes the prior 10 ms link delay for the real
+  // 2 ms, so the capture times it gives are 8 ms early: the times below keep a wider margin.
+  auto early = link.frame(ms(88), ms(103), false);  // captured before the CONFIG left
+  ASSERT_EQ(early.size(), 1u);
+  EXPECT_EQ(early[0].camera, CameraId::kFront);
+  EXPECT_NEAR(ns_to_ms(early[0].t_capture_ns), 88.0, 8.5);
+
+  EXPECT_TRUE(link.frame(ms(112), ms(114), true).empty());  // the new picture overtook the ack
+  EXPECT_EQ(link.decoder.stats().frames_dropped, 1u);
+
+  link.navdata(ms(115), true);                               // the ack
+  EXPECT_TRUE(link.frame(ms(130), ms(132), false).empty());  // no IDR yet
+  auto first = link.frame(ms(140), ms(142), true);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0].camera, CameraId::kBottom);
+  EXPECT_EQ(link.decoder.streaming_camera(), CameraId::kBottom);
+  EXPECT_EQ(link.decoder.stats().frames_dropped, 2u);
+  EXPECT_EQ(link.decoder.stats().frames_delivered, 2u);
+}
+
+// GIVEN a switch whose ack never arrives WHEN the give-up time has passed THEN the next IDR
+// starts the new camera's label (the stream does not stay dark forever).
+TEST(InputDecoder, ASwitchWithoutAckGivesUpWaiting) {
+  Link link;
+  for (int i = 0; i <= 20; ++i) link.navdata(ms(5.0 * i), false);
+  link.send_switch(CameraId::kBottom, ms(100));
+  const TimeNs give_up = InputDecoderParams{}.switch_give_up_ns;
+  EXPECT_TRUE(link.frame(ms(200), ms(205), true).empty());
+  for (int i = 21; i * ms(5) < ms(100) + give_up + ms(50); ++i) link.navdata(ms(5.0 * i), false);
+  const TimeNs t = ms(100) + give_up + ms(40);
+  auto late = link.frame(t, t + ms(5), true);
+  ASSERT_EQ(late.size(), 1u);
+  EXPECT_EQ(late[0].camera, CameraId::kBottom);
+}
+
+}  // namespace
+}  // namespace alight::ardrone
