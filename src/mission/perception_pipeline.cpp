@@ -1,12 +1,22 @@
 #include "alight/mission/perception_pipeline.h"
 
+#include <algorithm>
 #include <chrono>
+
+#include "alight/core/thread_priority.h"
 
 namespace alight {
 
 PerceptionPipeline::PerceptionPipeline(PadDetector& front, PadDetector& bottom, slam::MonocularSlam* slam,
                                        PerceptionPipelineParams params)
-    : front_(front), bottom_(bottom), slam_(slam), params_(params), thread_([this] { worker(); }) {}
+    : front_(front), bottom_(bottom), slam_(slam), params_(params) {
+  const int control_nice = this_thread_nice();
+  thread_ = std::thread([this, control_nice] {
+    if (params_.worker_nice_increment > 0)
+      set_this_thread_nice(std::min(control_nice + params_.worker_nice_increment, 19));
+    worker();
+  });
+}
 
 PerceptionPipeline::~PerceptionPipeline() {
   {

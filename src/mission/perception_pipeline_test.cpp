@@ -1,14 +1,16 @@
 // The perception thread: results in submission order, lockstep collection, and dropping of the
-// oldest frames (never of navdata) when a real-time loop outruns the worker.
+// oldest frames (never of navdata) when a real-time loop outruns the worker, the worker's priority.
 #include "alight/mission/perception_pipeline.h"
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <thread>
 
 #include "alight/camera/camera_model.h"
+#include "alight/core/thread_priority.h"
 
 namespace alight {
 namespace {
@@ -68,6 +70,22 @@ TEST(PerceptionPipeline, RealTimeDropsTheOldestWaitingFramesWhenBehind) {
   EXPECT_EQ(got[1].frame.frame_number, 6u);  // 2-5 were dropped, the newest two kept
   EXPECT_EQ(got[2].frame.frame_number, 7u);
   EXPECT_EQ(pipe.stats().frames_dropped, 4);
+}
+
+// GIVEN the default parameters WHEN the worker processes a frame THEN it runs 10 nice levels below
+// the thread that made the pipeline (capped at 19), so the control cycle gets the core first.
+TEST(PerceptionPipeline, TheWorkerRunsAtALowerPriorityThanTheControlThread) {
+  Fixture fx;
+  const int control_nice = this_thread_nice();
+  std::atomic<int> worker_nice{-100};
+  {
+    PerceptionPipeline pipe(fx.front_det, fx.bottom_det, nullptr, {.lockstep = true});
+    pipe.on_result = [&](const PerceptionResult&, const PadDetector&) { worker_nice = this_thread_nice(); };
+    pipe.submit(blank_job(1, fx.front), 0);
+    ASSERT_EQ(pipe.collect().size(), 1u);
+  }
+  EXPECT_EQ(worker_nice.load(), std::min(control_nice + 10, 19));
+  EXPECT_EQ(this_thread_nice(), control_nice);  // the caller's own priority is untouched
 }
 
 }  // namespace

@@ -13,6 +13,8 @@
 //   waits for everything submitted before; the loop collects before it submits the new frames,
 //   so a frame's results are used exactly one control cycle (30 ms) after it arrived, as on the
 //   real drone, whatever the machine's load; flights stay deterministic.
+//
+// The worker runs at a lower scheduling priority than the control thread (worker_nice_increment).
 
 #include <Eigen/Geometry>
 #include <condition_variable>
@@ -57,6 +59,10 @@ struct PerceptionPipelineParams {
   /// Real time: frames waiting beyond this many are dropped, oldest first (30 fps: 2 frames are
   /// 66 ms of video, already more than the loop can use).
   int max_waiting_frames = 2;
+  /// The worker's nice value above the control thread's (the SLAM's mapping threads inherit it):
+  /// on a busy machine the scheduler runs the control cycle first, and perception falls behind
+  /// (drops frames on a real link) rather than delaying a command. 0 leaves it equal.
+  int worker_nice_increment = 10;
 };
 
 struct PerceptionStats {
