@@ -19,6 +19,17 @@ struct EvalLandArgs {
   bool json = false, ground = false, verbose = false, no_slam = false, no_baseline = false;
 };
 
+// The slowest control cycle's CPU time by step, ms (see CycleCpuProfile).
+nlohmann::json slowest_cycle_json(const CycleCpuProfile& c, std::uint64_t seed) {
+  return {{"seed", seed},           {"t_s", round_to(ns_to_s(c.t_ns), 3)},
+          {"state", to_string(c.state)}, {"navdata", c.navdata},
+          {"frames", c.frames},     {"results", c.results},
+          {"navdata_ms", round_to(c.navdata_ms, 3)}, {"collect_ms", round_to(c.collect_ms, 3)},
+          {"submit_ms", round_to(c.submit_ms, 3)},   {"results_ms", round_to(c.results_ms, 3)},
+          {"mission_ms", round_to(c.mission_ms, 3)}, {"fuse_pad_ms", round_to(c.fuse_pad_ms, 3)},
+          {"command_ms", round_to(c.command_ms, 3)}};
+}
+
 int run_eval_land(const EvalLandArgs& a) {
   auto env = parse_envelope(a.envelope);
   if (!env) return fail("--envelope: " + env.error());
@@ -81,6 +92,7 @@ int run_eval_land(const EvalLandArgs& a) {
                         {"max_cycle_ms", round_to(s.max_cycle_ms, 2)},
                         {"max_cycle_cpu_ms", round_to(s.max_cycle_cpu_ms, 2)},
                         {"cycles_over_deadline", s.cycles_over_deadline},
+                        {"slowest_cycle", slowest_cycle_json(s.slowest_cycle, s.slowest_cycle_seed)},
                         {"perception_ms_median", round_to(s.perception_ms_median, 2)},
                         {"perception_ms_max", round_to(s.perception_ms_max, 2)},
                         {"perception_frames_dropped", s.perception_frames_dropped},
@@ -105,6 +117,13 @@ int run_eval_land(const EvalLandArgs& a) {
     fmt::print("  time to land           mean {:.1f} s\n", s.time_to_land_mean_s);
     fmt::print("  control loop           slowest cycle {:.1f} ms wall-clock ({:.1f} ms of CPU), {} cycles over 30 ms\n",
                s.max_cycle_ms, s.max_cycle_cpu_ms, s.cycles_over_deadline);
+    {
+      const CycleCpuProfile& c = s.slowest_cycle;
+      fmt::print("    slowest CPU cycle    seed {}, t {:.2f} s, {}: navdata {:.1f}, collect {:.1f}, submit {:.1f}, "
+                 "results {:.1f}, mission {:.1f}, pad fusion {:.1f}, command {:.1f} ms\n",
+                 s.slowest_cycle_seed, ns_to_s(c.t_ns), to_string(c.state), c.navdata_ms, c.collect_ms,
+                 c.submit_ms, c.results_ms, c.mission_ms, c.fuse_pad_ms, c.command_ms);
+    }
     fmt::print("  perception thread      {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
                s.perception_ms_median, s.perception_ms_max, s.perception_frames_dropped);
     fmt::print("  off the pad, unreported {}\n", s.off_pad_unreported);

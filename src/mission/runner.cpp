@@ -86,6 +86,13 @@ RunOutcome MissionRunner::run() {
       excluded_ms += Ms(Clock::now() - t_wall0).count();
     }
     const double cpu0_ms = thread_cpu_ms();
+    CycleCpuProfile prof;
+    double cpu_mark = cpu0_ms;
+    auto lap = [&](double& step_ms) {  // CPU since the last lap, into one step of the profile
+      const double c = thread_cpu_ms();
+      step_ms = c - cpu_mark;
+      cpu_mark = c;
+    };
     const TimeNs now = drone_.now_ns();
     link_lost |= in.link_lost;
     for (const auto& m : in.navdata) {
@@ -97,11 +104,13 @@ RunOutcome MissionRunner::run() {
     }
     while (attitude_history_.size() > 200) attitude_history_.pop_front();
     pipeline->submit_navdata(in.navdata);
+    lap(prof.navdata_ms);
 
     // What the perception thread finished (lockstep: everything submitted in earlier cycles).
     const auto t_wait0 = Clock::now();
     const std::vector<PerceptionResult> results = pipeline->collect();
     if (pp.lockstep) excluded_ms += Ms(Clock::now() - t_wait0).count();
+    lap(prof.collect_ms);
     // The frames that arrived go to the perception thread now; their results (pad sightings,
     // SLAM positions) come back in a later cycle, with their capture times.
     for (auto& f : in.frames) {
@@ -122,6 +131,7 @@ RunOutcome MissionRunner::run() {
       job.frame = std::move(f);
       pipeline->submit(std::move(job), now);
     }
+    lap(prof.submit_ms);
 
     // The best verified pad of each frame is a sighting.
     std::vector<PadSighting> sightings;
@@ -140,6 +150,8 @@ RunOutcome MissionRunner::run() {
       sightings.push_back(s);  // fused after the mission step (which may reset the landmark first)
     }
 
+    lap(prof.results_ms);
+
     MissionInputs mi;
     mi.estimate = ekf_.estimate(now + ms_to_ns(params_.ekf.control_delay_ms));
     mi.flight_state = flight_state;
@@ -150,22 +162,33 @@ RunOutcome MissionRunner::run() {
     mi.link_lost = link_lost;
     mi.battery_percent = battery;
     const MissionOutput mo = mission_.step(mi, now);
+    lap(prof.mission_ms);
 
     if (mo.reset_pad_landmark) ekf_.reset_pad();
     for (const auto& s : sightings) {
       const CameraMount mount = ardrone_mount(s.camera, params_.mission.mount);
       ekf_.add_pad_observation(s.t_capture_ns, now, mount, s.p_pad_in_cam);
     }
+    lap(prof.fuse_pad_ms);
     if (mo.takeoff) drone_.takeoff();
     if (mo.land) drone_.land();
     if (mo.select_camera && *mo.select_camera != drone_.selected_camera()) drone_.select_camera(*mo.select_camera);
     drone_.set_command(mo.command);
     ekf_.add_command(now, mo.command);
     ekf_.advance(now);
+    lap(prof.command_ms);
 
     const double cycle_ms = Ms(Clock::now() - t_wall0).count() - excluded_ms;
     out.max_cycle_ms = std::max(out.max_cycle_ms, cycle_ms);
-    out.max_cycle_cpu_ms = std::max(out.max_cycle_cpu_ms, thread_cpu_ms() - cpu0_ms);
+    if (const double cpu_ms = cpu_mark - cpu0_ms; cpu_ms > out.max_cycle_cpu_ms || out.cycles == 0) {
+      prof.t_ns = now;
+      prof.state = mission_.state();
+      prof.navdata = static_cast<int>(in.navdata.size());
+      prof.frames = static_cast<int>(in.frames.size());
+      prof.results = static_cast<int>(results.size());
+      out.max_cycle_cpu_ms = cpu_ms;
+      out.slowest_cycle = prof;
+    }
     ++out.cycles;
     if (cycle_ms > params_.control_period_ms) ++out.cycles_over_deadline;
     if (on_cycle) {

@@ -162,7 +162,11 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     if (res.aborted) ++sum.aborted;
     if (res.touched_down_off_pad && !res.aborted) ++sum.off_pad_unreported;
     sum.max_cycle_ms = std::max(sum.max_cycle_ms, res.outcome.max_cycle_ms);
-    sum.max_cycle_cpu_ms = std::max(sum.max_cycle_cpu_ms, res.outcome.max_cycle_cpu_ms);
+    if (res.outcome.max_cycle_cpu_ms > sum.max_cycle_cpu_ms) {
+      sum.max_cycle_cpu_ms = res.outcome.max_cycle_cpu_ms;
+      sum.slowest_cycle = res.outcome.slowest_cycle;
+      sum.slowest_cycle_seed = r.seed;
+    }
     sum.cycles_over_deadline += res.outcome.cycles_over_deadline;
     perception_medians.push_back(res.outcome.perception_ms_median);
     sum.perception_ms_max = std::max(sum.perception_ms_max, res.outcome.perception_ms_max);

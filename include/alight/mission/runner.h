@@ -49,6 +49,23 @@ struct FrameRecord {
   MissionState state = MissionState::kTakeoff;
 };
 
+/// Where one control cycle spent its CPU time on the control thread, ms, by step (in order).
+struct CycleCpuProfile {
+  TimeNs t_ns = 0;  ///< the cycle's time (drone clock)
+  MissionState state = MissionState::kTakeoff;
+  int navdata = 0, frames = 0, results = 0;  ///< messages handled in the cycle
+  double navdata_ms = 0.0;  ///< EKF navdata updates, attitude history, hand-over to perception
+  double collect_ms = 0.0;  ///< taking the perception results (lockstep: waiting is CPU-free)
+  double submit_ms = 0.0;   ///< handing the new frames to perception (with their SLAM priors)
+  double results_ms = 0.0;  ///< fusing SLAM outputs, selecting pad sightings
+  double mission_ms = 0.0;  ///< the estimate for now + control delay and Mission::step
+  double fuse_pad_ms = 0.0; ///< pad sightings into the EKF (replays from their capture times)
+  double command_ms = 0.0;  ///< sending the command, EKF command history and advance
+  double total_ms() const {
+    return navdata_ms + collect_ms + submit_ms + results_ms + mission_ms + fuse_pad_ms + command_ms;
+  }
+};
+
 struct RunOutcome {
   bool landed = false;   ///< the mission ended on the ground after LAND
   bool aborted = false;
@@ -64,6 +81,7 @@ struct RunOutcome {
   /// The same cycles' CPU time on the control thread: the work itself, without the waits for a
   /// core that a loaded machine adds to the wall-clock time.
   double max_cycle_cpu_ms = 0.0;
+  CycleCpuProfile slowest_cycle;  ///< the cycle with max_cycle_cpu_ms, step by step
   int cycles = 0, cycles_over_deadline = 0;
   /// Perception thread: wall-clock time per frame (detection + SLAM), frames dropped behind.
   double perception_ms_median = 0.0, perception_ms_max = 0.0;

@@ -59,6 +59,8 @@ struct EvalLandSummary {
   int off_pad_unreported = 0;  ///< on the ground off the pad without having said so
   double max_cycle_ms = 0, max_cycle_cpu_ms = 0;
   int cycles_over_deadline = 0;
+  CycleCpuProfile slowest_cycle;  ///< of the flight with max_cycle_cpu_ms
+  std::uint64_t slowest_cycle_seed = 0;
   /// Perception thread: median over the flights of the median time per frame, slowest frame,
   /// frames dropped behind (a real-time link only; lockstep never drops).
   double perception_ms_median = 0, perception_ms_max = 0;
