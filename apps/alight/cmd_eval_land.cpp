@@ -27,7 +27,7 @@ nlohmann::json slowest_cycle_json(const CycleCpuProfile& c, std::uint64_t seed) 
           {"navdata_ms", round_to(c.navdata_ms, 3)}, {"collect_ms", round_to(c.collect_ms, 3)},
           {"submit_ms", round_to(c.submit_ms, 3)},   {"results_ms", round_to(c.results_ms, 3)},
           {"mission_ms", round_to(c.mission_ms, 3)}, {"fuse_pad_ms", round_to(c.fuse_pad_ms, 3)},
-          {"command_ms", round_to(c.command_ms, 3)}};
+          {"command_ms", round_to(c.command_ms, 3)}, {"wall_ms", round_to(c.wall_ms, 3)}};
 }
 
 int run_eval_land(const EvalLandArgs& a) {
@@ -120,9 +120,9 @@ int run_eval_land(const EvalLandArgs& a) {
     {
       const CycleCpuProfile& c = s.slowest_cycle;
       fmt::print("    slowest CPU cycle    seed {}, t {:.2f} s, {}: navdata {:.1f}, collect {:.1f}, submit {:.1f}, "
-                 "results {:.1f}, mission {:.1f}, pad fusion {:.1f}, command {:.1f} ms\n",
+                 "results {:.1f}, mission {:.1f}, pad fusion {:.1f}, command {:.1f} ms of CPU in {:.1f} ms\n",
                  s.slowest_cycle_seed, ns_to_s(c.t_ns), to_string(c.state), c.navdata_ms, c.collect_ms,
-                 c.submit_ms, c.results_ms, c.mission_ms, c.fuse_pad_ms, c.command_ms);
+                 c.submit_ms, c.results_ms, c.mission_ms, c.fuse_pad_ms, c.command_ms, c.wall_ms);
     }
     fmt::print("  perception thread      {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
                s.perception_ms_median, s.perception_ms_max, s.perception_frames_dropped);

@@ -186,6 +186,7 @@ RunOutcome MissionRunner::run() {
       prof.navdata = static_cast<int>(in.navdata.size());
       prof.frames = static_cast<int>(in.frames.size());
       prof.results = static_cast<int>(results.size());
+      prof.wall_ms = cycle_ms;
       out.max_cycle_cpu_ms = cpu_ms;
       out.slowest_cycle = prof;
     }

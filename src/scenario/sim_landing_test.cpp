@@ -13,7 +13,7 @@ struct World {
 };
 
 const World& world() {
-  static const World w = [] {
+  static const World instance = [] {
     World w;
     auto scene = render::load_scene(render::default_scene_path("room"));
     EXPECT_TRUE(scene.ok()) << scene.error();
@@ -22,7 +22,7 @@ const World& world() {
     w.bottom = *load_camera_info(default_calibration_path(CameraId::kBottom));
     return w;
   }();
-  return w;
+  return instance;
 }
 
 TEST(SimLanding, PaperSetupLandsOnThePad) {

@@ -61,6 +61,7 @@ struct CycleCpuProfile {
   double mission_ms = 0.0;  ///< the estimate for now + control delay and Mission::step
   double fuse_pad_ms = 0.0; ///< pad sightings into the EKF (replays from their capture times)
   double command_ms = 0.0;  ///< sending the command, EKF command history and advance
+  double wall_ms = 0.0;     ///< the same cycle's wall-clock time (perception waits excluded)
   double total_ms() const {
     return navdata_ms + collect_ms + submit_ms + results_ms + mission_ms + fuse_pad_ms + command_ms;
   }
