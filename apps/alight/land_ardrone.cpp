@@ -48,8 +48,9 @@ void print_slam_summary(const RunOutcome& out) {
 }
 
 void print_loop_summary(const RunOutcome& out) {
-  fmt::print("control loop: {} cycles, slowest {:.1f} ms wall-clock ({:.1f} ms of CPU), {} over the 30 ms deadline\n",
-             out.cycles, out.max_cycle_ms, out.max_cycle_cpu_ms, out.cycles_over_deadline);
+  fmt::print("control loop: {} cycles, slowest {:.1f} ms wall-clock ({:.1f} ms of CPU), {} over the 30 ms deadline, "
+             "nice {}\n",
+             out.cycles, out.max_cycle_ms, out.max_cycle_cpu_ms, out.cycles_over_deadline, out.control_thread_nice);
   fmt::print("perception thread: {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
              out.perception_ms_median, out.perception_ms_max, out.perception_frames_dropped);
 }

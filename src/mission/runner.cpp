@@ -2,9 +2,11 @@
 
 #include <time.h>
 
+#include <algorithm>
 #include <chrono>
 
 #include "alight/core/stats.h"
+#include "alight/core/thread_priority.h"
 #include "alight/mission/perception_pipeline.h"
 
 namespace alight {
@@ -61,6 +63,11 @@ RunOutcome MissionRunner::run() {
   mission_.on_transition = [this](const MissionTransition& tr) {
     if (on_transition) on_transition(tr);
   };
+  // Priority first: the perception worker is made relative to it.
+  const int nice_before = this_thread_nice();
+  const bool boosted = !drone_.lockstep() && params_.realtime_nice_boost > 0 &&
+                       set_this_thread_nice(std::max(nice_before - params_.realtime_nice_boost, -20));
+  out.control_thread_nice = this_thread_nice();
   PerceptionPipelineParams pp;
   pp.lockstep = drone_.lockstep();
   auto pipeline = std::make_unique<PerceptionPipeline>(front_, bottom_, slam_.get(), pp);
@@ -207,6 +214,7 @@ RunOutcome MissionRunner::run() {
   }
   const PerceptionStats ps = pipeline->stats();
   pipeline.reset();  // joins the worker: the SLAM is ours again
+  if (boosted) set_this_thread_nice(nice_before);
   out.perception_frames_dropped = ps.frames_dropped;
   out.perception_ms_max = ps.processing_ms_max;
   out.perception_ms_median = median(ps.processing_ms);

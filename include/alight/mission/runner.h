@@ -28,6 +28,11 @@ struct RunnerParams {
   /// while it tracks with a metric scale; off: navdata alone between pad sightings.
   bool use_slam = true;
   slam::SlamParams slam;
+  /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
+  /// priority for the flight (granted to root or with CAP_SYS_NICE; refused, it keeps its own),
+  /// so that other programs on the ground station do not delay a command. The perception worker
+  /// runs 10 levels below whatever the control thread has.
+  int realtime_nice_boost = 10;
 };
 
 /// One control cycle, for logs and plots.
@@ -83,6 +88,7 @@ struct RunOutcome {
   /// core that a loaded machine adds to the wall-clock time.
   double max_cycle_cpu_ms = 0.0;
   CycleCpuProfile slowest_cycle;  ///< the cycle with max_cycle_cpu_ms, step by step
+  int control_thread_nice = 0;    ///< the control thread's nice value during the flight
   int cycles = 0, cycles_over_deadline = 0;
   /// Perception thread: wall-clock time per frame (detection + SLAM), frames dropped behind.
   double perception_ms_median = 0.0, perception_ms_max = 0.0;
