@@ -15,3 +15,7 @@ if(TARGET alight::render)
   target_link_libraries(render_bench PRIVATE alight::render benchmark::benchmark)
   alight_set_warnings(render_bench)
 endif()
+
+# How the machine charges thread CPU time (tells a VM's stolen time from real work).
+add_executable(cpu_clock_probe cpu_clock_probe.cpp)
+alight_set_warnings(cpu_clock_probe)
