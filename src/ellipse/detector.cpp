@@ -41,8 +41,7 @@ inline float turn_angle(const cv::Point2f& a, const cv::Point2f& b) {
   return std::atan2(cross(a, b), a.dot(b));
 }
 
-// Growth fits take their least squares from all the group's points (arc moments) and rho from at
-// most kMaxGrowFitPoints of them; the final fit uses at most kMaxFinalFitPoints, validation all.
+// Fitting a group uses at most this many points; validation uses all of them.
 constexpr int kMaxGrowFitPoints = 96;
 constexpr int kMaxFinalFitPoints = 480;
 
@@ -380,30 +379,6 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     for (int g : group) add(arcs_[g]);
     if (extra >= 0) add(arcs_[extra]);
   };
-  // Moments of each arc's points about its first point: a growth fit adds those of its arcs
-  // (O(1) in the points) instead of accumulating the points again; rho is still evaluated on the
-  // group's subsample of at most kMaxGrowFitPoints points.
-  arc_mom_.resize(na);
-  for (int k = 0; k < na; ++k) {
-    const Arc& a = arcs_[k];
-    PointMoments& m = arc_mom_[k];
-    m = PointMoments{};
-    m.ox = arc_pts_[a.begin].x;
-    m.oy = arc_pts_[a.begin].y;
-    m.add(std::span<const cv::Point2f>(arc_pts_.data() + a.begin, size_t(a.end - a.begin)));
-  }
-  PointMoments group_mom;
-  // ElliFit on the group's arcs plus extra (if >= 0), all their points.
-  auto grow_fit = [&](std::span<const int> group, int extra) {
-    gather(group, extra, kMaxGrowFitPoints);
-    const int first = group.empty() ? extra : group.front();
-    group_mom = PointMoments{};
-    group_mom.ox = arc_mom_[first].ox;
-    group_mom.oy = arc_mom_[first].oy;
-    for (int g : group) group_mom.add(arc_mom_[g]);
-    if (extra >= 0) group_mom.add(arc_mom_[extra]);
-    return ellifit(group_mom, fit_pts_);
-  };
   auto fit_ok = [&](const std::optional<Ellipse>& e) {
     return e && e->residual < p.max_residual && e->residual * std::sqrt(e->a * e->b) < p.max_rms_px;
   };
@@ -480,13 +455,15 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
             const uint64_t key = (uint64_t(uint32_t(lo_arc)) << 32) | uint32_t(hi_arc);
             auto [fit, inserted] = pair_fits_.find_or_insert(key);
             if (inserted) {
+              gather(group_, cands[c].arc, kMaxGrowFitPoints);
               ++st.fits;
-              *fit = grow_fit(group_, cands[c].arc);
+              *fit = ellifit(fit_pts_);
             }
             e = *fit;
           } else {
+            gather(group_, cands[c].arc, kMaxGrowFitPoints);
             ++st.fits;
-            e = grow_fit(group_, cands[c].arc);
+            e = ellifit(fit_pts_);
           }
           if (fit_ok(e) && arc_fits(*e, arcs_[cands[c].arc])) {
             if (dir == 0)
@@ -506,8 +483,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     // larger than group_max_gap_px, e.g. where a line crosses the ellipse at a shallow angle).
     if (group_turn >= 0.5 * M_PI && !seed_closed) {
       for (int round = 0; round < 2; ++round) {
+        gather(group_, -1, kMaxGrowFitPoints);
         ++st.fits;
-        const auto e = grow_fit(group_, -1);
+        const auto e = ellifit(fit_pts_);
         if (!fit_ok(e)) break;
         const size_t before = group_.size();
         complete_group(*e, arcs_[seed].polarity);

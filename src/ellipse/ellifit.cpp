@@ -57,142 +57,6 @@ struct AxisFrame {
 
 }  // namespace
 
-namespace {
-
-// The least-squares Phi from the moment sums nm[i][j] = sum x^i y^j (i + j <= 4) of the
-// normalised points (centroid (mx, my) [px] at 0, scale s [1/px]), the conic, and rho over
-// residual_pts [px] (the fitted points themselves, or a subsample of them).
-std::optional<Ellipse> solve_normalised(const double (&nm)[5][5], double mx, double my, double s,
-                                        std::span<const cv::Point2f> residual_pts) {
-  const double m40 = nm[4][0], m31 = nm[3][1], m22 = nm[2][2], m13 = nm[1][3], m30 = nm[3][0],
-               m21 = nm[2][1], m12 = nm[1][2], m03 = nm[0][3], m20 = nm[2][0], m11 = nm[1][1],
-               m02 = nm[0][2], m10 = nm[1][0], m01 = nm[0][1], m00 = nm[0][0];
-  Eigen::Matrix<double, 5, 5> AtA;
-  AtA << m40, 2 * m31, -2 * m30, -2 * m21, -m20,  //
-      2 * m31, 4 * m22, -4 * m21, -4 * m12, -2 * m11,  //
-      -2 * m30, -4 * m21, 4 * m20, 4 * m11, 2 * m10,  //
-      -2 * m21, -4 * m12, 4 * m11, 4 * m02, 2 * m01,  //
-      -m20, -2 * m11, 2 * m10, 2 * m01, m00;
-  Eigen::Matrix<double, 5, 1> Atb;
-  Atb << -m22, -2 * m13, 2 * m12, 2 * m03, m02;
-  Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(AtA);
-  if (ldlt.info() != Eigen::Success) return std::nullopt;
-  const auto d = ldlt.vectorD().cwiseAbs();
-  if (!(d.minCoeff() > 1e-10 * d.maxCoeff())) return std::nullopt;  // rank deficient (a line)
-  const Eigen::Matrix<double, 5, 1> phi = ldlt.solve(Atb);
-  if (!phi.allFinite()) return std::nullopt;
-
-  // Conic A x^2 + 2B xy + C y^2 + 2D x + 2E y + F with C = 1 (normalised coordinates).
-  Eigen::Matrix3d Q;
-  Q << phi(0), phi(1), -phi(2), phi(1), 1.0, -phi(3), -phi(2), -phi(3), -phi(4);
-  Ellipse en;
-  if (!ellipse_from_conic(Q, &en)) return std::nullopt;
-
-  // rho: RMS Sampson distance / sqrt(a b), scale invariant, so computed in normalised units.
-  // The Sampson distance |Q(p)| / |grad Q(p)| does not depend on the conic's scale, so it is
-  // evaluated on the fitted coefficients directly.
-  const double qa = phi(0), qb = phi(1), qd = -phi(2), qe = -phi(3), qf = -phi(4);
-  double sum = 0;
-  for (const auto& p : residual_pts) {
-    const double x = (p.x - mx) * s, y = (p.y - my) * s;
-    const double gx = qa * x + qb * y + qd, gy = qb * x + y + qe;
-    const double q = x * (gx + qd) + y * (gy + qe) + qf;  // = x^T Q x in homogeneous form
-    const double g2 = 4.0 * (gx * gx + gy * gy);
-    sum += g2 > 1e-24 ? q * q / g2 : x * x + y * y - 2.0 * (x * en.cx + y * en.cy) +
-                                         en.cx * en.cx + en.cy * en.cy;
-  }
-  const double rho = std::sqrt(sum / double(residual_pts.size())) / std::sqrt(en.a * en.b);
-
-  Ellipse e;
-  e.cx = en.cx / s + mx;
-  e.cy = en.cy / s + my;
-  e.a = en.a / s;
-  e.b = en.b / s;
-  e.theta = en.theta;
-  e.residual = rho;
-  e.support = static_cast<int>(m00);
-  e.coverage = 0;
-  if (!std::isfinite(e.cx) || !std::isfinite(e.cy) || !std::isfinite(e.a) || !std::isfinite(e.b) ||
-      !std::isfinite(rho) || !(e.b > 0))
-    return std::nullopt;
-  return e;
-}
-
-constexpr double kBinom[5][5] = {
-    {1, 0, 0, 0, 0}, {1, 1, 0, 0, 0}, {1, 2, 1, 0, 0}, {1, 3, 3, 1, 0}, {1, 4, 6, 4, 1}};
-
-// out[i][j] = sum (x + dx)^i (y + dy)^j for in[a][b] = sum x^a y^b (i + j <= 4): binomial
-// expansion of each power.
-void shift_moments(const double (&in)[5][5], double dx, double dy, double (&out)[5][5]) {
-  double px[5] = {1, dx, dx * dx, dx * dx * dx, dx * dx * dx * dx};
-  double py[5] = {1, dy, dy * dy, dy * dy * dy, dy * dy * dy * dy};
-  for (int i = 0; i <= 4; ++i) {
-    for (int j = 0; i + j <= 4; ++j) {
-      double acc = 0;
-      for (int a = 0; a <= i; ++a) {
-        const double ca = kBinom[i][a] * px[i - a];
-        double row = 0;
-        for (int b = 0; b <= j; ++b) row += kBinom[j][b] * py[j - b] * in[a][b];
-        acc += ca * row;
-      }
-      out[i][j] = acc;
-    }
-  }
-}
-
-}  // namespace
-
-void PointMoments::add(std::span<const cv::Point2f> pts) {
-  double s[5][5] = {};
-  for (const auto& p : pts) {
-    const double x = double(p.x) - ox, y = double(p.y) - oy;
-    const double xx = x * x, xy = x * y, yy = y * y;
-    s[0][0] += 1;
-    s[1][0] += x;
-    s[0][1] += y;
-    s[2][0] += xx;
-    s[1][1] += xy;
-    s[0][2] += yy;
-    s[3][0] += xx * x;
-    s[2][1] += xx * y;
-    s[1][2] += x * yy;
-    s[0][3] += yy * y;
-    s[4][0] += xx * xx;
-    s[3][1] += xx * xy;
-    s[2][2] += xx * yy;
-    s[1][3] += xy * yy;
-    s[0][4] += yy * yy;
-  }
-  for (int i = 0; i <= 4; ++i)
-    for (int j = 0; i + j <= 4; ++j) m[i][j] += s[i][j];
-}
-
-void PointMoments::add(const PointMoments& o) {
-  double t[5][5] = {};
-  shift_moments(o.m, o.ox - ox, o.oy - oy, t);
-  for (int i = 0; i <= 4; ++i)
-    for (int j = 0; i + j <= 4; ++j) m[i][j] += t[i][j];
-}
-
-std::optional<Ellipse> ellifit(const PointMoments& mom,
-                               std::span<const cv::Point2f> residual_pts) {
-  const double n = mom.m[0][0];
-  if (n < 6 || residual_pts.empty()) return std::nullopt;
-  const double inv_n = 1.0 / n;
-  const double ux = mom.m[1][0] * inv_n, uy = mom.m[0][1] * inv_n;
-  const double r2 = (mom.m[2][0] + mom.m[0][2]) * inv_n - ux * ux - uy * uy;
-  if (!(r2 > 1e-8)) return std::nullopt;  // all points coincide
-  const double s = 1.0 / std::sqrt(r2);
-  double c[5][5] = {};
-  shift_moments(mom.m, -ux, -uy, c);  // about the centroid
-  double nm[5][5] = {};
-  double sp = 1;
-  for (int k = 0; k <= 4; ++k, sp *= s)
-    for (int i = 0; i <= k; ++i) nm[i][k - i] = c[i][k - i] * sp;
-  nm[1][0] = nm[0][1] = 0;  // the centroid, exactly
-  return solve_normalised(nm, mom.ox + ux, mom.oy + uy, s, residual_pts);
-}
-
 std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
   const size_t n = pts.size();
   if (n < 6) return std::nullopt;
@@ -234,11 +98,56 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
     m10 += x;
     m01 += y;
   }
-  double nm[5][5] = {};
-  nm[4][0] = m40, nm[3][1] = m31, nm[2][2] = m22, nm[1][3] = m13, nm[3][0] = m30, nm[2][1] = m21;
-  nm[1][2] = m12, nm[0][3] = m03, nm[2][0] = m20, nm[1][1] = m11, nm[0][2] = m02, nm[1][0] = m10;
-  nm[0][1] = m01, nm[0][0] = double(n);
-  return solve_normalised(nm, mx, my, s, pts);
+  const double m00 = double(n);
+  Eigen::Matrix<double, 5, 5> AtA;
+  AtA << m40, 2 * m31, -2 * m30, -2 * m21, -m20,  //
+      2 * m31, 4 * m22, -4 * m21, -4 * m12, -2 * m11,  //
+      -2 * m30, -4 * m21, 4 * m20, 4 * m11, 2 * m10,  //
+      -2 * m21, -4 * m12, 4 * m11, 4 * m02, 2 * m01,  //
+      -m20, -2 * m11, 2 * m10, 2 * m01, m00;
+  Eigen::Matrix<double, 5, 1> Atb;
+  Atb << -m22, -2 * m13, 2 * m12, 2 * m03, m02;
+  Eigen::LDLT<Eigen::Matrix<double, 5, 5>> ldlt(AtA);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const auto d = ldlt.vectorD().cwiseAbs();
+  if (!(d.minCoeff() > 1e-10 * d.maxCoeff())) return std::nullopt;  // rank deficient (a line)
+  const Eigen::Matrix<double, 5, 1> phi = ldlt.solve(Atb);
+  if (!phi.allFinite()) return std::nullopt;
+
+  // Conic A x^2 + 2B xy + C y^2 + 2D x + 2E y + F with C = 1 (normalised coordinates).
+  Eigen::Matrix3d Q;
+  Q << phi(0), phi(1), -phi(2), phi(1), 1.0, -phi(3), -phi(2), -phi(3), -phi(4);
+  Ellipse en;
+  if (!ellipse_from_conic(Q, &en)) return std::nullopt;
+
+  // rho: RMS Sampson distance / sqrt(a b), scale invariant, so computed in normalised units.
+  // The Sampson distance |Q(p)| / |grad Q(p)| does not depend on the conic's scale, so it is
+  // evaluated on the fitted coefficients directly.
+  const double qa = phi(0), qb = phi(1), qd = -phi(2), qe = -phi(3), qf = -phi(4);
+  double sum = 0;
+  for (const auto& p : pts) {
+    const double x = (p.x - mx) * s, y = (p.y - my) * s;
+    const double gx = qa * x + qb * y + qd, gy = qb * x + y + qe;
+    const double q = x * (gx + qd) + y * (gy + qe) + qf;  // = x^T Q x in homogeneous form
+    const double g2 = 4.0 * (gx * gx + gy * gy);
+    sum += g2 > 1e-24 ? q * q / g2 : x * x + y * y - 2.0 * (x * en.cx + y * en.cy) +
+                                         en.cx * en.cx + en.cy * en.cy;
+  }
+  const double rho = std::sqrt(sum / double(n)) / std::sqrt(en.a * en.b);
+
+  Ellipse e;
+  e.cx = en.cx / s + mx;
+  e.cy = en.cy / s + my;
+  e.a = en.a / s;
+  e.b = en.b / s;
+  e.theta = en.theta;
+  e.residual = rho;
+  e.support = static_cast<int>(n);
+  e.coverage = 0;
+  if (!std::isfinite(e.cx) || !std::isfinite(e.cy) || !std::isfinite(e.a) || !std::isfinite(e.b) ||
+      !std::isfinite(rho) || !(e.b > 0))
+    return std::nullopt;
+  return e;
 }
 
 double sampson_distance(const Ellipse& e, double x, double y) { return AxisFrame(e).sampson(x, y); }

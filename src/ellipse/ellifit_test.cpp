@@ -139,58 +139,6 @@ TEST(ElliFit, SquareIsNotAnEllipse) {
   EXPECT_GT(f->residual, 0.075);
 }
 
-TEST(ElliFit, MomentsOfPiecesGiveThePointFit) {
-  // Three arcs of a noisy ellipse, each with its own reference point, combined by their
-  // moments: the same fit as ElliFit on all the points, and rho evaluated on the given points.
-  for (const Ellipse& g : kCases) {
-    std::vector<cv::Point2f> all;
-    PointMoments sum;
-    for (int k = 0; k < 3; ++k) {
-      const auto piece = sample(g, 2.0 * k, 2.0 * k + 1.5, 40, 0.3, 7 + k);
-      PointMoments m;
-      m.ox = piece[5].x;
-      m.oy = piece[5].y;
-      m.add(piece);
-      if (k == 0) sum.ox = m.ox + 17, sum.oy = m.oy - 9;
-      sum.add(m);
-      all.insert(all.end(), piece.begin(), piece.end());
-    }
-    EXPECT_EQ(sum.m[0][0], double(all.size()));
-    const auto direct = ellifit(all);
-    const auto from_moments = ellifit(sum, all);
-    ASSERT_TRUE(direct.has_value());
-    ASSERT_TRUE(from_moments.has_value());
-    const double tol = 1e-6 * std::max(1.0, g.a);
-    EXPECT_NEAR(from_moments->cx, direct->cx, tol);
-    EXPECT_NEAR(from_moments->cy, direct->cy, tol);
-    EXPECT_NEAR(from_moments->a, direct->a, tol);
-    EXPECT_NEAR(from_moments->b, direct->b, tol);
-    EXPECT_NEAR(from_moments->residual, direct->residual, 1e-9);
-    EXPECT_LT(angle_diff(from_moments->theta, direct->theta), 1e-6);
-    EXPECT_EQ(from_moments->support, int(all.size()));
-    // rho on a subsample: that of the points given, not of the moments' set.
-    std::vector<cv::Point2f> sub;
-    for (size_t i = 0; i < all.size(); i += 3) sub.push_back(all[i]);
-    const auto on_sub = ellifit(sum, sub);
-    ASSERT_TRUE(on_sub.has_value());
-    EXPECT_NEAR(on_sub->cx, direct->cx, tol);
-    EXPECT_GT(on_sub->residual, 0.0);
-  }
-}
-
-TEST(ElliFit, MomentsRejectTooFewOrDegeneratePoints) {
-  std::vector<cv::Point2f> five = {{0, 0}, {1, 2}, {3, 1}, {2, 5}, {4, 4}};
-  PointMoments m;
-  m.add(five);
-  EXPECT_FALSE(ellifit(m, five).has_value());
-  std::vector<cv::Point2f> line;
-  for (int i = 0; i < 20; ++i) line.emplace_back(float(i), float(2 * i + 1));
-  PointMoments l;
-  l.add(line);
-  EXPECT_FALSE(ellifit(l, line).has_value());
-  EXPECT_FALSE(ellifit(l, std::span<const cv::Point2f>()).has_value());
-}
-
 TEST(Ellipse, ConicRoundTrip) {
   for (const Ellipse& g : kCases) {
     const Eigen::Matrix3d C = g.conic();

@@ -30,7 +30,6 @@
 #include <vector>
 
 #include "alight/ellipse/contours.h"
-#include "alight/ellipse/ellifit.h"
 #include "alight/ellipse/ellipse.h"
 
 namespace alight {
@@ -155,7 +154,6 @@ class EllipseDetector {
   std::vector<char> used_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
-  std::vector<PointMoments> arc_mom_;  ///< per arc: moments of its points (grouping fits)
   /// Two-arc fits of one frame, by arc pair: open addressing in a table kept across frames (a
   /// new frame bumps the generation instead of freeing entries; no allocation per entry).
   struct PairFitCache {

@@ -29,23 +29,6 @@ namespace alight {
 /// returns NaN. Sets residual (rho), support = number of points, coverage = 0.
 std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts);
 
-/// Moment sums of a point set about a reference point (ox, oy) [px]:
-/// m[i][j] = sum (x - ox)^i (y - oy)^j for i + j <= 4 (m[0][0] = number of points). Everything
-/// ElliFit's normal equations need, so the sets of several arcs combine by adding their moments.
-struct PointMoments {
-  double ox = 0, oy = 0;
-  double m[5][5] = {};
-  /// Accumulates the points (about this reference).
-  void add(std::span<const cv::Point2f> pts);
-  /// Accumulates another set's moments, re-expressed about this reference.
-  void add(const PointMoments& o);
-};
-
-/// ElliFit on the point set whose moments are mom: the same least squares as ellifit(pts) (equal
-/// up to rounding), in time independent of the number of points; rho is evaluated on
-/// residual_pts (the points or a subsample of them). nullopt as for ellifit.
-std::optional<Ellipse> ellifit(const PointMoments& mom, std::span<const cv::Point2f> residual_pts);
-
 /// Sampson distance [px] of p to the ellipse (first-order geometric distance).
 double sampson_distance(const Ellipse& e, double x, double y);
 
