@@ -358,6 +358,21 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
   std::iota(by_end_x.begin(), by_end_x.end(), 0);
   std::sort(by_end_x.begin(), by_end_x.end(),
             [&](int i, int j) { return arcs_[i].p1.x < arcs_[j].p1.x; });
+  // The arcs' start (end) points in by_start_x_ (by_end_x) order, with what the neighbour scan
+  // below tests first: the scan then reads one contiguous array instead of each arc's record.
+  struct EndPoint {
+    float x, y;
+    int arc, polarity;
+  };
+  thread_local std::vector<EndPoint> starts, ends;
+  starts.resize(na);
+  ends.resize(na);
+  for (int k = 0; k < na; ++k) {
+    const Arc& s = arcs_[by_start_x_[k]];
+    starts[k] = {s.p0.x, s.p0.y, by_start_x_[k], s.polarity};
+    const Arc& e = arcs_[by_end_x[k]];
+    ends[k] = {e.p1.x, e.p1.y, by_end_x[k], e.polarity};
+  }
   used_.assign(na, 0);
   pair_fits_.clear();
 
@@ -379,6 +394,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     for (int g : group) add(arcs_[g]);
     if (extra >= 0) add(arcs_[extra]);
   };
+  // (Growth and completion fits only ever pass fit_ok or are dropped: ellifit_within skips the
+  // conic conversion of those that clearly fail it.)
   auto fit_ok = [&](const std::optional<Ellipse>& e) {
     return e && e->residual < p.max_residual && e->residual * std::sqrt(e->a * e->b) < p.max_rms_px;
   };
@@ -425,21 +442,21 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       for (int step = 0; step < 12 && group_turn < full_turn; ++step) {
         const Arc& tip = dir == 0 ? arcs_[group_.back()] : arcs_[group_.front()];
         const cv::Point2f q = dir == 0 ? tip.p1 : tip.p0;
-        const std::vector<int>& idx = dir == 0 ? by_start_x_ : by_end_x;
-        auto lo = std::lower_bound(idx.begin(), idx.end(), q.x - gap_max, [&](int i, float x) {
-          return (dir == 0 ? arcs_[i].p0.x : arcs_[i].p1.x) < x;
-        });
+        const std::vector<EndPoint>& idx = dir == 0 ? starts : ends;
+        auto lo = std::lower_bound(idx.begin(), idx.end(), q.x - gap_max,
+                                   [](const EndPoint& ep, float x) { return ep.x < x; });
         cands.clear();
         for (auto it = lo; it != idx.end(); ++it) {
-          const Arc& aj = arcs_[*it];
-          if ((dir == 0 ? aj.p0.x : aj.p1.x) > q.x + gap_max) break;
+          if (it->x > q.x + gap_max) break;
           // Cheap rejections first (each implies link_cost < 0 or a skip below).
-          if (std::fabs((dir == 0 ? aj.p0.y : aj.p1.y) - q.y) > gap_max) continue;
-          if (aj.polarity != tip.polarity) continue;
-          if (used_[*it] || std::find(group_.begin(), group_.end(), *it) != group_.end()) continue;
+          if (std::fabs(it->y - q.y) > gap_max) continue;
+          if (it->polarity != tip.polarity) continue;
+          const int j = it->arc;
+          if (used_[j] || std::find(group_.begin(), group_.end(), j) != group_.end()) continue;
+          const Arc& aj = arcs_[j];
           if (group_turn + aj.turn > full_turn) continue;
           const float c = dir == 0 ? link_cost(tip, aj) : link_cost(aj, tip);
-          if (c >= 0) cands.push_back({c, *it});
+          if (c >= 0) cands.push_back({c, j});
         }
         if (cands.empty()) break;
         std::sort(cands.begin(), cands.end(),
@@ -457,13 +474,13 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
             if (inserted) {
               gather(group_, cands[c].arc, kMaxGrowFitPoints);
               ++st.fits;
-              *fit = ellifit(fit_pts_);
+              *fit = ellifit_within(fit_pts_, p.max_residual, p.max_rms_px);
             }
             e = *fit;
           } else {
             gather(group_, cands[c].arc, kMaxGrowFitPoints);
             ++st.fits;
-            e = ellifit(fit_pts_);
+            e = ellifit_within(fit_pts_, p.max_residual, p.max_rms_px);
           }
           if (fit_ok(e) && arc_fits(*e, arcs_[cands[c].arc])) {
             if (dir == 0)
@@ -485,7 +502,7 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       for (int round = 0; round < 2; ++round) {
         gather(group_, -1, kMaxGrowFitPoints);
         ++st.fits;
-        const auto e = ellifit(fit_pts_);
+        const auto e = ellifit_within(fit_pts_, p.max_residual, p.max_rms_px);
         if (!fit_ok(e)) break;
         const size_t before = group_.size();
         complete_group(*e, arcs_[seed].polarity);

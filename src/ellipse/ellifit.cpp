@@ -57,7 +57,11 @@ struct AxisFrame {
 
 }  // namespace
 
-std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
+namespace {
+
+// The fit; with limits (max rho, max RMS Sampson distance [px]) a fit that cannot meet them is
+// recognised before the conic's conversion to centre, axes and angle (the eigen decomposition).
+std::optional<Ellipse> fit(std::span<const cv::Point2f> pts, const double* limits) {
   const size_t n = pts.size();
   if (n < 6) return std::nullopt;
   // Normalise for conditioning: centroid at 0, RMS distance 1 (one pass: sums of x, y, x^2 + y^2
@@ -114,6 +118,37 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
   const Eigen::Matrix<double, 5, 1> phi = ldlt.solve(Atb);
   if (!phi.allFinite()) return std::nullopt;
 
+  const double qa = phi(0), qb = phi(1), qd = -phi(2), qe = -phi(3), qf = -phi(4);
+  // The RMS Sampson distance, the centre (cx, cy) where a point's gradient vanishes.
+  auto sampson_sum = [&](double cx, double cy) {
+    double sum = 0;
+    for (const auto& p : pts) {
+      const double x = (p.x - mx) * s, y = (p.y - my) * s;
+      const double gx = qa * x + qb * y + qd, gy = qb * x + y + qe;
+      const double q = x * (gx + qd) + y * (gy + qe) + qf;  // = x^T Q x in homogeneous form
+      const double g2 = 4.0 * (gx * gx + gy * gy);
+      sum += g2 > 1e-24 ? q * q / g2 : x * x + y * y - 2.0 * (x * cx + y * cy) + cx * cx + cy * cy;
+    }
+    return sum;
+  };
+  if (limits) {
+    // For a real ellipse a b = |k| / sqrt(det A) (A the quadratic part, k the value at the
+    // centre), so rho needs no eigen decomposition. Only fits that clearly fail (by more than
+    // rounding) are dropped here; the others take the full path below, unchanged.
+    const double det = qa - qb * qb;
+    if (det > 0) {
+      const double cx = -(qd - qb * qe) / det, cy = -(qa * qe - qb * qd) / det;
+      const double k = qf + qd * cx + qe * cy;
+      if (k * (qa + 1.0) < 0) {
+        const double ab = std::fabs(k) / std::sqrt(det);
+        const double rms = std::sqrt(sampson_sum(cx, cy) / double(n));  // normalised units
+        constexpr double kMargin = 1.0 + 1e-6;
+        if (rms / std::sqrt(ab) > kMargin * limits[0] || rms / s > kMargin * limits[1])
+          return std::nullopt;
+      }
+    }
+  }
+
   // Conic A x^2 + 2B xy + C y^2 + 2D x + 2E y + F with C = 1 (normalised coordinates).
   Eigen::Matrix3d Q;
   Q << phi(0), phi(1), -phi(2), phi(1), 1.0, -phi(3), -phi(2), -phi(3), -phi(4);
@@ -123,16 +158,7 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
   // rho: RMS Sampson distance / sqrt(a b), scale invariant, so computed in normalised units.
   // The Sampson distance |Q(p)| / |grad Q(p)| does not depend on the conic's scale, so it is
   // evaluated on the fitted coefficients directly.
-  const double qa = phi(0), qb = phi(1), qd = -phi(2), qe = -phi(3), qf = -phi(4);
-  double sum = 0;
-  for (const auto& p : pts) {
-    const double x = (p.x - mx) * s, y = (p.y - my) * s;
-    const double gx = qa * x + qb * y + qd, gy = qb * x + y + qe;
-    const double q = x * (gx + qd) + y * (gy + qe) + qf;  // = x^T Q x in homogeneous form
-    const double g2 = 4.0 * (gx * gx + gy * gy);
-    sum += g2 > 1e-24 ? q * q / g2 : x * x + y * y - 2.0 * (x * en.cx + y * en.cy) +
-                                         en.cx * en.cx + en.cy * en.cy;
-  }
+  const double sum = sampson_sum(en.cx, en.cy);
   const double rho = std::sqrt(sum / double(n)) / std::sqrt(en.a * en.b);
 
   Ellipse e;
@@ -148,6 +174,16 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) {
       !std::isfinite(rho) || !(e.b > 0))
     return std::nullopt;
   return e;
+}
+
+}  // namespace
+
+std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) { return fit(pts, nullptr); }
+
+std::optional<Ellipse> ellifit_within(std::span<const cv::Point2f> pts, double max_residual,
+                                      double max_rms_px) {
+  const double limits[2] = {max_residual, max_rms_px};
+  return fit(pts, limits);
 }
 
 double sampson_distance(const Ellipse& e, double x, double y) { return AxisFrame(e).sampson(x, y); }

@@ -139,6 +139,39 @@ TEST(ElliFit, SquareIsNotAnEllipse) {
   EXPECT_GT(f->residual, 0.075);
 }
 
+TEST(ElliFit, WithinLimitsIsTheFitOrNothing) {
+  // Fits meeting the limits are ellifit's exactly; fits clearly missing them give nothing.
+  int kept = 0, dropped = 0;
+  for (const Ellipse& g : kCases) {
+    for (const double sigma : {0.0, 0.3, 2.0, 6.0}) {
+      const auto pts = sample(g, 0.2, 0.2 + 2 * M_PI * 0.6, 80, sigma, 3);
+      const auto full = ellifit(pts);
+      for (const auto& [max_res, max_rms] : {std::pair{0.075, 1.5}, std::pair{0.02, 0.5}}) {
+        const auto within = ellifit_within(pts, max_res, max_rms);
+        const bool passes = full && full->residual < max_res &&
+                            full->residual * std::sqrt(full->a * full->b) < max_rms;
+        if (passes) {
+          ASSERT_TRUE(within.has_value());
+          EXPECT_EQ(within->cx, full->cx);
+          EXPECT_EQ(within->cy, full->cy);
+          EXPECT_EQ(within->a, full->a);
+          EXPECT_EQ(within->b, full->b);
+          EXPECT_EQ(within->theta, full->theta);
+          EXPECT_EQ(within->residual, full->residual);
+          ++kept;
+        } else if (!within) {
+          ++dropped;
+        } else {  // only a fit within rounding of the limits may come back, and it is the full one
+          ASSERT_TRUE(full.has_value());
+          EXPECT_EQ(within->residual, full->residual);
+        }
+      }
+    }
+  }
+  EXPECT_GT(kept, 0);
+  EXPECT_GT(dropped, 0);
+}
+
 TEST(Ellipse, ConicRoundTrip) {
   for (const Ellipse& g : kCases) {
     const Eigen::Matrix3d C = g.conic();

@@ -29,6 +29,13 @@ namespace alight {
 /// returns NaN. Sets residual (rho), support = number of points, coverage = 0.
 std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts);
 
+/// ellifit(pts) for a caller that keeps only fits with rho < max_residual and RMS Sampson
+/// distance rho sqrt(a b) < max_rms_px [px]: nullopt also for fits that clearly miss either (told
+/// from the conic's determinant, before its conversion to centre, axes and angle). Any other
+/// result equals ellifit(pts) exactly.
+std::optional<Ellipse> ellifit_within(std::span<const cv::Point2f> pts, double max_residual,
+                                      double max_rms_px);
+
 /// Sampson distance [px] of p to the ellipse (first-order geometric distance).
 double sampson_distance(const Ellipse& e, double x, double y);
 
