@@ -839,8 +839,8 @@ void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   for (int k = 0; k < int(arcs_.size()); ++k) {
     const Arc& a = arcs_[k];
     if (used_[k] || a.polarity != polarity) continue;
-    if (std::find(group_.begin(), group_.end(), k) != group_.end()) continue;
     if (std::fabs(a.p0.x - e.cx) > reach || std::fabs(a.p0.y - e.cy) > reach) continue;
+    if (std::find(group_.begin(), group_.end(), k) != group_.end()) continue;
     const cv::Point2f& mid = arc_pts_[(a.begin + a.end) / 2];
     if (dist(mid.x, mid.y) > tol) continue;
     // Most of the arc on the ellipse (its ends may bend into a junction; the polish drops them).
