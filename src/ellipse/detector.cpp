@@ -524,7 +524,7 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       std::erase_if(fit_pts_, [&](const cv::Point2f& q) {
         return dist(q.x, q.y) > 2 * p.inlier_px;
       });
-      if (fit_pts_.size() >= 0.6 * double(n_all)) {
+      if (static_cast<double>(fit_pts_.size()) >= 0.6 * static_cast<double>(n_all)) {
         ++st.fits;
         e = ellifit(fit_pts_);
         if (!e) continue;
