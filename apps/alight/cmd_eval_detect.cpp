@@ -20,7 +20,7 @@ namespace {
 struct EvalArgs {
   int n = 1500;
   std::uint64_t seed = 1;
-  bool json = false, whole_image = false, no_degrade = false;
+  bool json = false, whole_image = false, no_degrade = false, diagnose_small = false;
   std::string scene = "cluttered", dump, frames_out;
   int threads = 2;
 };
@@ -190,6 +190,7 @@ int run_eval(const EvalArgs& a) {
   cfg.threads = a.threads;
   cfg.params.degrade = !a.no_degrade;
   if (a.whole_image) cfg.detector.rectify_mode = RectifyMode::kWholeImage;
+  cfg.diagnose_small = a.diagnose_small;
   if (!a.dump.empty()) {
     std::error_code ec;
     std::filesystem::create_directories(a.dump, ec);
@@ -277,6 +278,9 @@ const CommandRegistrar kRegistrar{
                       "Write missed and false frames (truth dashed yellow, detections) here");
       cmd->add_flag("--json", a->json, "One JSON object with all figures");
       cmd->add_option("--frames-out", a->frames_out, "Write one JSON line per frame to this file");
+      cmd->add_flag("--diagnose-small", a->diagnose_small,
+                    "For each missed 5-8 px pad without its ellipse, one line on stderr: found by "
+                    "step 7 with clusters, more regions, or on the true region?");
       cmd->add_flag("--whole-image", a->whole_image,
                     "Detector rectifies the whole image (RectifyMode::kWholeImage)");
       cmd->add_flag("--no-degrade", a->no_degrade,

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
+#include <cstdio>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -375,6 +376,89 @@ struct Worker {
     return *d;
   }
 
+  // The --diagnose-small report of a 5-8 px pad whose ring no ellipse matched: which variant of
+  // step 2 would have found it (bit 1: the outer edge, bit 2: the inner edge)? "clusters": step 7
+  // with refine_clusters; "regions16": up to 16 second-pass regions; "oracle<k>x": the second
+  // pass alone on the true ring's region (1.15 x the ellipse + 4 raw px) upsampled k times. A
+  // miss that only the oracles find lacks a proposal; one they miss too, the fine pass fails on.
+  void diagnose_small(const FrameResult& fr, const cv::Mat& img, PadDetector& det,
+                      const EllipseGeometry& outer, const std::optional<EllipseGeometry>& inner) {
+    auto hits = [&](const std::vector<Ellipse>& found) {
+      int h = 0;
+      for (const Ellipse& e : found) {
+        if (ellipse_matches(outer, geometry(e), config.tolerance)) h |= 1;
+        if (inner && ellipse_matches(*inner, geometry(e), config.tolerance)) h |= 2;
+      }
+      return h;
+    };
+    cv::Mat gray = img;
+    if (img.channels() != 1) cv::cvtColor(img, gray, cv::COLOR_BGR2GRAY);
+    const Rectifier& rect = det.rectifier();
+    const cv::Mat& pm = rect.point_map();  // raw px -> rectified px
+    const EllipseParams& base = config.detector.ellipse;
+    std::string out;
+    {
+      EllipseParams p = base;
+      p.refine_clusters = true;
+      out += fmt::format(" clusters={}", hits(EllipseDetector(p).detect(gray, nullptr, &pm)));
+      p = base;
+      p.refine_max_regions = 16;
+      out += fmt::format(" regions16={}", hits(EllipseDetector(p).detect(gray, nullptr, &pm)));
+    }
+    // The true ring's region in raw pixels.
+    double x0 = 1e9, y0 = 1e9, x1 = -1e9, y1 = -1e9;
+    const double c = std::cos(outer.theta), s = std::sin(outer.theta);
+    for (int k = 0; k < 32; ++k) {
+      const double t = 2 * kPi * k / 32;
+      const double x = 1.15 * outer.a * std::cos(t), y = 1.15 * outer.b * std::sin(t);
+      const Eigen::Vector2d q =
+          rect.unrectify_point({outer.cx + c * x - s * y, outer.cy + s * x + c * y});
+      x0 = std::min(x0, q.x()), y0 = std::min(y0, q.y());
+      x1 = std::max(x1, q.x()), y1 = std::max(y1, q.y());
+    }
+    const cv::Rect roi = cv::Rect(cv::Point(static_cast<int>(x0) - 4, static_cast<int>(y0) - 4),
+                                  cv::Point(static_cast<int>(x1) + 5, static_cast<int>(y1) + 5)) &
+                         cv::Rect(0, 0, gray.cols, gray.rows);
+    for (int k : {2, 3}) {
+      if (roi.width < 4 || roi.height < 4) break;
+      // The second pass's own parameters at k (EllipseDetector's step 7).
+      EllipseParams f = base;
+      const double inv = 1.0 / k;
+      f.dp_epsilon_px *= inv;
+      f.short_segment_px *= inv;
+      f.group_max_gap_px *= inv;
+      f.max_rms_px *= inv;
+      f.inlier_px *= inv;
+      f.refine_upsample = 0;
+      f.min_coverage = std::max(f.min_coverage, 0.7);
+      cv::Mat up, map(roi.height * k, roi.width * k, CV_32FC2);
+      cv::resize(gray(roi), up, map.size(), 0, 0, cv::INTER_LINEAR);
+      // Upsampled pixel (x, y) is raw pixel (roi.x + (x + 0.5) / k - 0.5, ...); bilinear in pm.
+      for (int y = 0; y < map.rows; ++y) {
+        for (int x = 0; x < map.cols; ++x) {
+          const float rx = std::clamp(static_cast<float>(roi.x) + (static_cast<float>(x) + 0.5f) *
+                                      static_cast<float>(inv) - 0.5f, 0.0f, static_cast<float>(pm.cols - 1));
+          const float ry = std::clamp(static_cast<float>(roi.y) + (static_cast<float>(y) + 0.5f) *
+                                      static_cast<float>(inv) - 0.5f, 0.0f, static_cast<float>(pm.rows - 1));
+          const int ix = std::min(static_cast<int>(rx), pm.cols - 2);
+          const int iy = std::min(static_cast<int>(ry), pm.rows - 2);
+          const float fx = rx - static_cast<float>(ix), fy = ry - static_cast<float>(iy);
+          const cv::Point2f* r0 = pm.ptr<cv::Point2f>(iy) + ix;
+          const cv::Point2f* r1 = pm.ptr<cv::Point2f>(iy + 1) + ix;
+          const cv::Point2f top = r0[0] + (r0[1] - r0[0]) * fx, bot = r1[0] + (r1[1] - r1[0]) * fx;
+          map.at<cv::Point2f>(y, x) = top + (bot - top) * fy;
+        }
+      }
+      out += fmt::format(" oracle{}x={}", k, hits(EllipseDetector(f).detect(up, nullptr, &map)));
+    }
+    const auto& d = fr.view.degradation;
+    std::fprintf(stderr,
+                 "small-miss #%d b %.2f a %.2f px, view %.0f deg, blur %.1f px, noise %.1f, jpeg "
+                 "%d:%s\n",
+                 fr.view.index, outer.b, outer.a, fr.view_angle_deg, d.blur_length_px,
+                 d.noise_sigma, d.jpeg_quality, out.c_str());
+  }
+
   void diagnose(FrameResult& fr, const render::PadTruth& truth, const cv::Mat& img,
                 const DetectResult& res, PadDetector& det) {
     const EllipseGeometry te = geometry(truth.ellipse);
@@ -405,6 +489,8 @@ struct Worker {
     }
     if (fr.miss_ellipse_rank < 0) {
       fr.miss = MissCause::kNoEllipse;
+      if (config.diagnose_small && te.b >= 5.0 && te.b < 8.0 && outer)
+        diagnose_small(fr, img, det, *outer, inner);
       return;
     }
     if (fr.miss_ellipse_rank >= config.detector.max_candidates) {

@@ -161,6 +161,9 @@ struct SweepConfig {
   MatchTolerance tolerance;
   std::string dump_dir;  ///< if set, missed and false frames are written here as PNG
   int max_dumps = 400;
+  /// For each 5-8 px pad without a matching ellipse, one "small-miss" line on stderr: would
+  /// step 7 with clusters, more regions, or the true region (upsampled 2x, 3x) have found it?
+  bool diagnose_small = false;
   std::function<void(int done, int total)> progress;  ///< called from worker threads, serialised
 };
 
