@@ -69,9 +69,10 @@ struct EllipseParams {
   double refine_max_b_px = 10.0;   ///< candidates with b below this get the second pass [px]
   int refine_max_regions = 4;      ///< at most this many regions per frame
   /// Step 7 also proposes regions from clusters of neighbouring short contours (a ring at b of
-  /// 5-8 px broken into fragments). Off by default: eval detect --n 600 --seed 1 5-8 px recall
-  /// 57 -> 62 of 82 frames, but step 7 about twice as slow (bench detect refine ~0.6 -> ~1.3 ms).
-  bool refine_clusters = false;
+  /// 5-8 px broken into fragments). eval detect --n 1500, 5-8 px recall: seed 1 63.8 -> 68.6 %,
+  /// seed 2 62.4 -> 64.5 %, false 0 %; bench detect --frames 100 total median 4.17 -> 4.49 ms
+  /// (load ~9; regions stay capped at refine_max_regions).
+  bool refine_clusters = true;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
 
