@@ -101,7 +101,9 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 }
 
 // KNOWN FAILURE, disabled: issue 2's target, recall >= 0.9 in the small bin (8 of 15 today;
-// `alight eval detect` 5-8 px recall about 0.7). Run with --gtest_also_run_disabled_tests.
+// `alight eval detect --n 1500` 5-8 px recall 0.69 / 0.64 on seeds 1 / 2; `--diagnose-small`
+// shows about half the misses lack a second-pass region and half are not found even in the true
+// region, most of those motion-blurred by > 3 px). Run with --gtest_also_run_disabled_tests.
 TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
   std::string missed;
   EXPECT_GE(small_pad_hits(PadDetectorParams{}, &missed), 14) << "of 15; missed:" << missed;
