@@ -676,7 +676,9 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     // stays pad-sized (one level, so clutter cannot chain clusters across the image).
     // Off unless refine_clusters: the pieces are then dropped here.
     constexpr int kGap = 3;
-    constexpr int kMaxClusters = 256;
+    // Clusters fitted per frame, from the longest seeds: 64 keeps the recall of 256 (eval detect
+    // --n 1500 5-8 px, seeds 1 and 2) at half the extra time (bench detect +0.26 vs +0.47 ms).
+    constexpr int kMaxClusters = 64;
     struct Cluster {
       std::vector<int> members;
       cv::Rect box;

@@ -70,8 +70,8 @@ struct EllipseParams {
   int refine_max_regions = 4;      ///< at most this many regions per frame
   /// Step 7 also proposes regions from clusters of neighbouring short contours (a ring at b of
   /// 5-8 px broken into fragments). eval detect --n 1500, 5-8 px recall: seed 1 63.8 -> 68.6 %,
-  /// seed 2 62.4 -> 64.5 %, false 0 %; bench detect --frames 100 total median 4.17 -> 4.49 ms
-  /// (load ~9; regions stay capped at refine_max_regions).
+  /// seed 2 62.4 -> 64.5 %, b >= 8 px and false 0 % unchanged; bench detect --frames 100 total
+  /// median 3.69 -> 3.97 ms (load ~3; at most 64 clusters fitted, refine_max_regions regions).
   bool refine_clusters = true;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
