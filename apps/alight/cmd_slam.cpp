@@ -103,6 +103,10 @@ int run_slam(const SlamArgs& a) {
   };
   std::vector<Row> rows;
   std::vector<double> tracking_ms;
+  // Frame-to-frame body displacements (SlamOutput::displacement_odom_m, what the estimator
+  // fuses) against the truth: their error per axis, and the error's share of the motion.
+  double disp_err_sq = 0, disp_true_len = 0, disp_err_len = 0;
+  int disp_n = 0;
   std::size_t nav = 0;
   const bool progress = !a.json && !a.quiet;
   for (std::size_t i = 0; i < frames.size(); ++i) {
@@ -135,6 +139,14 @@ int run_slam(const SlamArgs& a) {
           have_truth ? truth_camera_centre(rec->truth, rf.t_capture_ns, mount) : Eigen::Vector3d::Zero();
       rows.push_back({rf.t_capture_ns, T_world_body.translation(), p_true, o.T_map_cam.translation(), c_true,
                       o.scale_m_per_unit});
+      if (have_truth && o.metric && o.displacement_anchor && o.displacement_from_ns >= 0) {
+        const Eigen::Vector3d d_true = p_true - truth_position(rec->truth, o.displacement_from_ns);
+        const Eigen::Vector3d err = T_world_odom.linear() * o.displacement_odom_m - d_true;
+        disp_err_sq += err.squaredNorm() / 3.0;
+        disp_err_len += err.norm();
+        disp_true_len += d_true.norm();
+        ++disp_n;
+      }
       if (traj) {
         const Eigen::Quaterniond q(T_world_body.linear());
         const Eigen::Vector3d& t = T_world_body.translation();
@@ -206,6 +218,10 @@ int run_slam(const SlamArgs& a) {
                      {"scale_error_frames", scale_error_frames},
                      {"scale_error_global",
                       scale_error_global ? nlohmann::json(round_to(*scale_error_global, 5)) : nlohmann::json(nullptr)},
+                     {"displacement_error_rms_m",
+                      disp_n > 0 ? nlohmann::json(round_to(std::sqrt(disp_err_sq / disp_n), 5)) : nlohmann::json(nullptr)},
+                     {"displacement_error_rel",
+                      disp_true_len > 0 ? nlohmann::json(round_to(disp_err_len / disp_true_len, 4)) : nlohmann::json(nullptr)},
                      {"first_view_anchored", st.first_view_anchored},
                      {"tracking_ms_median", round_to(t_med, 3)},
                      {"lost_frames", st.lost_frames},

@@ -35,6 +35,8 @@ void Ekf::initialize(const NavdataMessage& first) {
   base_.P(kYawRate, kYawRate) = 0.01;
   base_.P.diagonal().segment<3>(kPad).setConstant(1e4);
   base_.P.diagonal().segment<2>(kFlowBias).setConstant(params_.flow_bias_initial_mps * params_.flow_bias_initial_mps);
+  base_.P.diagonal().segment<3>(kClone).setConstant(1e-6);  // set by the first visual displacement
+  base_.P(kVisualScale, kVisualScale) = params_.visual_scale_initial * params_.visual_scale_initial;
   pending_.clear();
   commands_.clear();
   initialized_ = true;
@@ -94,6 +96,18 @@ void Ekf::add_visual_position(TimeNs t, const Eigen::Vector3d& p, double std_m) 
   insert_sorted(pending_, Measurement{Measurement::Kind::kVisual, t, {}, {}, p, std_m});
 }
 
+void Ekf::add_visual_displacement(TimeNs t, TimeNs t_from, const Eigen::Vector3d& d, double std_m,
+                                  double new_scale_std) {
+  if (!initialized_ || t < base_.t_ns) {
+    ++stats_.too_old;
+    return;
+  }
+  Measurement m{Measurement::Kind::kVisualDisplacement, t, {}, {}, d, std_m};
+  m.t_from_ns = t_from < t ? t_from : -1;
+  m.new_scale_std = new_scale_std;
+  insert_sorted(pending_, std::move(m));
+}
+
 void Ekf::reset_pad() {
   base_.pad_initialized = false;
   base_.P.block<3, kSize>(kPad, 0).setZero();
@@ -142,13 +156,15 @@ void Ekf::predict(Filter& f, TimeNs t_ns) const {
     const double dt = ns_to_s(step);
     const DroneCommand& u = command_at(f.t_ns);
     const EkfVector d0 = derivative(f.x, u);
-    // Numeric Jacobian of the derivative (forward differences), F = I + J dt.
-    EkfMatrix F = EkfMatrix::Identity();
-    for (int i = 0; i < kPad; ++i) {
+    // Numeric Jacobian of the derivative (forward differences), F = I + J dt. Only the motion
+    // states (the first kPad) move and depend on each other: F = [A 0; 0 I], A = F(0:kPad, 0:kPad).
+    constexpr int kM = kPad;
+    Eigen::Matrix<double, kM, kM> A = Eigen::Matrix<double, kM, kM>::Identity();
+    for (int i = 0; i < kM; ++i) {
       EkfVector xp = f.x;
       const double h = 1e-6;
       xp[i] += h;
-      F.col(i) += (derivative(xp, u) - d0) * (dt / h);
+      A.col(i) += (derivative(xp, u) - d0).head<kM>() * (dt / h);
     }
     f.x += d0 * dt;
     f.x[kYaw] = wrap_angle(f.x[kYaw]);
@@ -161,7 +177,15 @@ void Ekf::predict(Filter& f, TimeNs t_ns) const {
     Q(kYawRate, kYawRate) = params_.yaw_rate_noise_radps2 * params_.yaw_rate_noise_radps2;
     Q.diagonal().segment<3>(kPad).setConstant(params_.pad_drift_m * params_.pad_drift_m);
     Q.diagonal().segment<2>(kFlowBias).setConstant(params_.flow_bias_walk_mps * params_.flow_bias_walk_mps);
-    f.P = F * f.P * F.transpose() + Q * dt;
+    Q(kVisualScale, kVisualScale) = params_.visual_scale_walk * params_.visual_scale_walk;
+    // P <- F P F^T + Q dt, blockwise: [A P11 A^T, A P12; P21 A^T, P22].
+    constexpr int kR = kSize - kM;
+    const Eigen::Matrix<double, kM, kM> P11 = A * f.P.topLeftCorner<kM, kM>() * A.transpose();
+    const Eigen::Matrix<double, kM, kR> P12 = A * f.P.topRightCorner<kM, kR>();
+    f.P.topLeftCorner<kM, kM>() = P11;
+    f.P.topRightCorner<kM, kR>() = P12;
+    f.P.bottomLeftCorner<kR, kM>() = P12.transpose();
+    f.P += Q * dt;
     f.t_ns += step;
   }
 }
@@ -305,6 +329,35 @@ void Ekf::fuse_pad(Filter& f, const Measurement& m, EkfStats& st) const {
   if (update<3>(f, nu, H, R_cam, params_.gate_chi2_3dof, st)) ++st.pad_fused;
 }
 
+void Ekf::fuse_visual_displacement(Filter& f, const Measurement& m, EkfStats& st) const {
+  if (m.new_scale_std > 0) {
+    f.x[kVisualScale] = 0.0;
+    f.P.row(kVisualScale).setZero();
+    f.P.col(kVisualScale).setZero();
+    f.P(kVisualScale, kVisualScale) = m.new_scale_std * m.new_scale_std;
+  }
+  if (m.t_from_ns >= 0 && m.t_from_ns == f.clone_t_ns) {
+    // h = (1 + k) (p - p_clone): the displacement since the clone, through the scale error.
+    const Eigen::Vector3d dp = f.x.segment<3>(kPos) - f.x.segment<3>(kClone);
+    const double g = 1.0 + f.x[kVisualScale];
+    Eigen::Matrix<double, 3, kSize> H = Eigen::Matrix<double, 3, kSize>::Zero();
+    H.block<3, 3>(0, kPos) = g * Eigen::Matrix3d::Identity();
+    H.block<3, 3>(0, kClone) = -g * Eigen::Matrix3d::Identity();
+    H.col(kVisualScale) = dp;
+    const Eigen::Vector3d nu = m.p - g * dp;
+    if (update<3>(f, nu, H, Eigen::Matrix3d::Identity() * m.std_m * m.std_m, params_.gate_chi2_3dof, st))
+      ++st.visual_displacements_fused;
+  } else {
+    ++st.visual_chains_started;
+  }
+  // The clone now holds the position at this measurement's time (for the next displacement).
+  f.x.segment<3>(kClone) = f.x.segment<3>(kPos);
+  f.P.block<3, kSize>(kClone, 0) = f.P.block<3, kSize>(kPos, 0);
+  f.P.block<kSize, 3>(0, kClone) = f.P.block<kSize, 3>(0, kPos);
+  f.P.block<3, 3>(kClone, kClone) = f.P.block<3, 3>(kPos, kPos);
+  f.clone_t_ns = m.t_ns;
+}
+
 void Ekf::fuse(Filter& f, const Measurement& m, EkfStats& st) const {
   switch (m.kind) {
     case Measurement::Kind::kNavdata: fuse_navdata(f, m.nav, st); break;
@@ -318,6 +371,7 @@ void Ekf::fuse(Filter& f, const Measurement& m, EkfStats& st) const {
         ++st.visual_fused;
       break;
     }
+    case Measurement::Kind::kVisualDisplacement: fuse_visual_displacement(f, m, st); break;
   }
 }
 
@@ -358,6 +412,7 @@ EkfEstimate Ekf::estimate(TimeNs t_ns) const {
                   f.P.block<3, 3>(kPos, kPad);
   e.flow_bias_body_mps = f.x.segment<2>(kFlowBias);
   e.ground_offset_m = f.ground_offset_m;
+  e.visual_scale_error = f.x[kVisualScale];
   return e;
 }
 

@@ -144,6 +144,136 @@ TEST(Ekf, LearnsTheFlowBiasWhileThePadIsInView) {
   EXPECT_LT(learnt, 0.3 * unmodelled);
 }
 
+// A SLAM-like visual input: the truth in a map frame whose origin jumps (re-anchoring, a bundle
+// adjustment moving the map) at 5 s and 12 s and whose scale estimate changes at 6 s, with a
+// true scale error of 6 % on top.
+enum class VisualMode { kNone, kPosition, kDisplacement };
+struct VisualRun {
+  double drift_m = -1;          ///< |change of the pad-relative error| over the blackout, m
+  double in_view_rmse_m = 0;    ///< pad-relative error while the pad is in view (after 2 s)
+  double scale_error = 0;       ///< the filter's visual scale error at the end
+  EkfStats stats;
+};
+VisualRun visual_blackout_run(VisualMode mode) {
+  SimParams p;
+  p.seed = 11;
+  p.render_frames = false;
+  p.start.p_world_m = {0.1, -0.1, 1.0};
+  p.start.flight_state = FlightState::kHovering;
+  p.start.on_ground = false;
+  p.sensors.velocity_bias_std_mps = 0.05;
+  p.sensors.velocity_scale_error_std = 0.0;
+  Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
+  Ekf ekf;
+  const CameraMount bottom = ardrone_mount(CameraId::kBottom);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> n01;
+  const Eigen::Vector3d p0 = p.start.p_world_m;
+  // Output position of the visual input at a time: its map's origin (odom, m) plus the scale
+  // estimate times the true-scale error times the displacement from the start.
+  auto visual_position = [&](double t, const Eigen::Vector3d& p_true) {
+    const Eigen::Vector3d origin = t < 5.0 ? Eigen::Vector3d(0, 0, 0)
+                                   : t < 12.0 ? Eigen::Vector3d(0.08, -0.05, 0.02)
+                                              : Eigen::Vector3d(-0.04, 0.09, 0.0);
+    const double scale_estimate = t < 6.0 ? 1.0 : 0.95;
+    return Eigen::Vector3d(p0 + origin + scale_estimate * 1.06 * (p_true - p0));
+  };
+  struct VisualSample { TimeNs t_capture, t_arrival; Eigen::Vector3d p, d; TimeNs t_from; };
+  std::deque<VisualSample> visual;
+  TimeNs last_visual_ns = -1;
+  Eigen::Vector3d last_true = Eigen::Vector3d::Zero(), last_jitter = Eigen::Vector3d::Zero();
+  Eigen::Vector3d err_at_blackout = Eigen::Vector3d::Zero();
+  double sum2 = 0;
+  int n = 0;
+  VisualRun r;
+  for (int cycle = 0; cycle < 600; ++cycle) {  // 18 s; the pad is in view until 8 s
+    const double t = cycle * 0.03;
+    DroneCommand u{0.15 * std::sin(t * 0.7), 0.15 * std::sin(t * 0.5), 0.0, 0.0, false};
+    sim.set_command(u);
+    ekf.add_command(sim.now_ns(), u);
+    auto in = sim.spin(ms_to_ns(30));
+    for (const auto& m : in.navdata) ekf.add_navdata(m);
+    if (t < 8.0 && cycle % 2 == 0) {
+      Eigen::Vector3d p_cam = sim.T_world_cam(CameraId::kBottom).inverse() * kPadWorld;
+      p_cam += 0.005 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      ekf.add_pad_observation(sim.now_ns(), sim.now_ns(), bottom, p_cam);
+    }
+    // The visual input every 0.3 s (positions: every cycle), 60 ms late, 2 mm of jitter per pose.
+    if (mode != VisualMode::kNone && t > 1.0 && (mode == VisualMode::kPosition || cycle % 10 == 0)) {
+      const Eigen::Vector3d p_true = sim.truth().p_world_m;
+      const Eigen::Vector3d jitter = 0.002 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      VisualSample v{sim.now_ns(), sim.now_ns() + ms_to_ns(60), visual_position(t, p_true) + jitter, {}, last_visual_ns};
+      // The displacement through the current map and scale estimate (what the SLAM outputs).
+      v.d = visual_position(t, p_true) + jitter - (visual_position(t, last_true) + last_jitter);
+      visual.push_back(v);
+      last_visual_ns = sim.now_ns();
+      last_true = p_true;
+      last_jitter = jitter;
+    }
+    while (!visual.empty() && visual.front().t_arrival <= sim.now_ns()) {
+      const VisualSample& v = visual.front();
+      if (mode == VisualMode::kPosition) ekf.add_visual_position(v.t_capture, v.p, 0.01);
+      if (mode == VisualMode::kDisplacement) ekf.add_visual_displacement(v.t_capture, v.t_from, v.d, 0.004);
+      visual.pop_front();
+    }
+    ekf.advance(sim.now_ns());
+    const EkfEstimate e = ekf.estimate(sim.now_ns());
+    const Eigen::Vector3d err = e.pad_rel_world() - (kPadWorld - sim.truth().p_world_m);
+    if (t > 2.0 && t < 8.0) {
+      sum2 += err.head<2>().squaredNorm();
+      ++n;
+    }
+    if (cycle == 280) err_at_blackout = err;  // 8.4 s: the last observation is fused
+    if (cycle == 599) {
+      r.drift_m = (err - err_at_blackout).head<2>().norm();
+      r.scale_error = e.visual_scale_error;
+    }
+  }
+  r.in_view_rmse_m = std::sqrt(sum2 / std::max(1, n));
+  r.stats = ekf.stats();
+  return r;
+}
+
+// GIVEN a visual input whose map frame jumps and is rescaled and whose scale is 6 % off, WHEN
+// the filter fuses its displacements, THEN the pad-relative estimate is as good as without it
+// while the pad is in view, the scale error is learnt from the pad, and through a 10 s blackout
+// of the pad it drifts far less than on navdata alone; fused as absolute positions, the same
+// input pulls the estimate away.
+TEST(Ekf, VisualDisplacementsIgnoreTheMapFramesDriftAndCarryThroughABlackout) {
+  const VisualRun none = visual_blackout_run(VisualMode::kNone);
+  const VisualRun pos = visual_blackout_run(VisualMode::kPosition);
+  const VisualRun disp = visual_blackout_run(VisualMode::kDisplacement);
+  std::printf("pad-relative error in view / drift over the blackout: navdata %.4f / %.4f m, positions %.4f / %.4f m, "
+              "displacements %.4f / %.4f m (scale error learnt %.3f, %d fused, %d gated)\n",
+              none.in_view_rmse_m, none.drift_m, pos.in_view_rmse_m, pos.drift_m, disp.in_view_rmse_m, disp.drift_m,
+              disp.scale_error, disp.stats.visual_displacements_fused, disp.stats.gated);
+  EXPECT_GT(disp.stats.visual_displacements_fused, 50);
+  EXPECT_LT(disp.in_view_rmse_m, 1.2 * none.in_view_rmse_m + 0.002);
+  EXPECT_LT(disp.drift_m, 0.5 * none.drift_m);
+  EXPECT_LT(disp.drift_m, 0.5 * pos.drift_m);
+  EXPECT_NEAR(disp.scale_error, 1.06 * 0.95 - 1.0, 0.03);
+}
+
+// GIVEN displacements with a gap (a lost SLAM frame) and one whose start is not the previous
+// measurement, WHEN fused, THEN each only starts a new chain and nothing is fused across it.
+TEST(Ekf, VisualDisplacementChainsBreakOnGaps) {
+  NavdataMessage first;
+  first.t_capture_ns = 0;
+  first.flight_state = FlightState::kHovering;
+  first.altitude_m = 1.0;
+  Ekf ekf;
+  ekf.add_navdata(first);
+  const TimeNs dt = ms_to_ns(33);
+  ekf.add_visual_displacement(1 * dt, -1, Eigen::Vector3d::Zero(), 0.003);                        // starts
+  ekf.add_visual_displacement(2 * dt, 1 * dt, Eigen::Vector3d(0.001, 0, 0), 0.003);              // fused
+  ekf.add_visual_displacement(4 * dt, 3 * dt, Eigen::Vector3d(0.5, 0, 0), 0.003);                // gap: starts
+  ekf.add_visual_displacement(5 * dt, 4 * dt, Eigen::Vector3d(0.0, 0.001, 0), 0.003);            // fused
+  ekf.advance(s_to_ns(2.0));
+  EXPECT_EQ(ekf.stats().visual_displacements_fused, 2);
+  EXPECT_EQ(ekf.stats().visual_chains_started, 2);
+  EXPECT_LT(ekf.estimate(s_to_ns(2.0)).p_world_m.head<2>().norm(), 0.05);  // the 0.5 m step was never fused
+}
+
 TEST(Ekf, GatesOutlierPadObservations) {
   SimParams p;
   p.render_frames = false;

@@ -41,8 +41,19 @@ void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
   if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
   const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
   if (!tracking || !so.metric) return;  // lost or no scale yet: the filter runs on navdata alone
-  ekf_.add_visual_position(so.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
-  ++out.slam_fused;
+  if (params_.slam_as_displacement) {
+    if (!so.displacement_anchor) return;  // between two anchors: nothing to fuse
+    // The displacement since the previous output; the filter checks that it holds that output's
+    // clone (else, after a loss or a non-metric stretch, this one only starts a new chain). A new
+    // map restarts the filter's estimate of the visual scale error with the map's scale std.
+    const bool new_map = so.map_id != slam_map_id_;
+    slam_map_id_ = so.map_id;
+    ekf_.add_visual_displacement(so.t_capture_ns, so.displacement_from_ns, so.displacement_odom_m,
+                                 so.displacement_std_m, new_map ? std::max(0.01, so.scale_rel_std) : 0.0);
+  } else {
+    ekf_.add_visual_position(so.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
+  }
+  ++out.slam_fused;  // (displacements: the anchors fused)
 }
 
 namespace {

@@ -43,6 +43,8 @@ std::string SlamParams::validate() const {
   if (max_keyframes < ba_window + 1) return "slam: max_keyframes must exceed ba_window";
   if (reloc_min_inliers < 6 || reloc_max_keyframes < 1) return "slam: relocalisation limits";
   if (!(metric_rel_std > 0) || !(position_std_base_m > 0)) return "slam: metric_rel_std and position_std_base_m must be positive";
+  if (!(displacement_std_base_m > 0) || !(displacement_std_rel >= 0) || !(displacement_interval_s >= 0))
+    return "slam: displacement_std_base_m must be positive, displacement_std_rel and displacement_interval_s >= 0";
   if (anchor_max_tries < 0 || !(anchor_max_shift_m > 0) || !(anchor_max_rotation_deg > 0))
     return "slam: anchor_max_tries >= 0, anchor_max_shift_m and anchor_max_rotation_deg > 0";
   return scale.validate();
@@ -212,6 +214,13 @@ struct MonocularSlam::Impl {
     Eigen::Vector3d c_odom_m = Eigen::Vector3d::Zero();  ///< camera centre, odom, metres
   };
   std::optional<OutputAnchor> out_anchor;
+  // The previous tracked output, for SlamOutput::displacement_odom_m.
+  struct DisplacementAnchor {
+    KfRelativePose pose;
+    TimeNs t_ns = 0;
+    int map_id = 0;
+  };
+  std::optional<DisplacementAnchor> disp_anchor;
   bool integrating = false;  ///< the output integrates displacements (the scale was metric)
   std::deque<std::pair<TimeNs, Eigen::Vector3d>> recent_output;  ///< integrated outputs of the last second
 
@@ -935,7 +944,9 @@ struct MonocularSlam::Impl {
         break_scale_chain();
       }
       ref.reset();
+      disp_anchor.reset();
       out.quality = quality;
+      out.map_id = stats.initialisations;
       out.T_odom_body = prior_or_odometry(frame.t_capture_ns, prior);
       out.scale_m_per_unit = current_scale();
       out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
@@ -977,6 +988,7 @@ struct MonocularSlam::Impl {
     prev_frame_t_ns = frame.t_capture_ns;
     ++frame_index;
     if (job && frame_index >= job_merge_frame) finish_job(true);
+    output_displacement(frame.t_capture_ns, out);
 
     out.quality = quality;
     out.scale_m_per_unit = current_scale();
@@ -1128,6 +1140,31 @@ struct MonocularSlam::Impl {
     if (quality == TrackingQuality::kWeak) out.position_std_m *= 2.0;
   }
 
+  /// SlamOutput::displacement_*: this frame's body position minus the previous tracked one's,
+  /// both through the current map (the previous pose kept relative to its keyframe, which the
+  /// bundle adjustment may have moved since) and the current map -> odom similarity.
+  void output_displacement(TimeNs t_ns, SlamOutput& out) {
+    out.map_id = stats.initialisations;
+    const bool tracking = initialized && (quality == TrackingQuality::kGood || quality == TrackingQuality::kWeak);
+    if (!tracking) {
+      disp_anchor.reset();
+      return;
+    }
+    if (disp_anchor && disp_anchor->map_id == out.map_id && ns_to_s(t_ns - disp_anchor->t_ns) < p.displacement_interval_s)
+      return;  // not yet: the next anchor is later
+    out.displacement_anchor = true;
+    if (disp_anchor && disp_anchor->map_id == out.map_id) {
+      const Eigen::Vector3d p_now = odom_body_from_map(T_cam_map).translation();
+      const Eigen::Vector3d p_prev = odom_body_from_map(current_map_pose(disp_anchor->pose)).translation();
+      out.displacement_from_ns = disp_anchor->t_ns;
+      out.displacement_odom_m = p_now - p_prev;
+      out.displacement_std_m = p.displacement_std_base_m * std::sqrt(100.0 / std::max(10, out.inliers)) +
+                               p.displacement_std_rel * out.displacement_odom_m.norm();
+      if (quality == TrackingQuality::kWeak) out.displacement_std_m *= 2.0;
+    }
+    disp_anchor = DisplacementAnchor{kf_relative(T_cam_map, last_kf_id), t_ns, out.map_id};
+  }
+
   /// A good frame's camera centre joins the queue; its metric side is computed once the sonar
   /// readings around its time have arrived (smoothed_height needs both sides).
   void add_scale_sample(TimeNs t_ns) {
@@ -1206,6 +1243,7 @@ struct MonocularSlam::Impl {
     out_anchor.reset();
     integrating = false;
     recent_output.clear();
+    disp_anchor.reset();
   }
 
   // ------------------------------------------------------------------ output

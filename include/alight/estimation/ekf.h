@@ -19,7 +19,8 @@
 // the landpad's centre in the world (a landmark, initialised from its first observation), and
 // the bias of the optical-flow velocities (body frame; a per-flight constant on the AR.Drone,
 // observable whenever the pad or the SLAM pins the position, so that the drift it causes stops
-// once it is learnt, e.g. while the pad is out of view during a recovery).
+// once it is learnt, e.g. while the pad is out of view during a recovery), the position clone
+// of the visual displacements and their scale error.
 
 #include <Eigen/Core>
 #include <array>
@@ -45,7 +46,14 @@ constexpr int kYaw = 8;      ///< rad (CCW)
 constexpr int kYawRate = 9;  ///< rad/s
 constexpr int kPad = 10;     ///< pad centre x, y, z (world, m)
 constexpr int kFlowBias = 13;  ///< optical-flow velocity bias, body x (forward), y (left), m/s
-constexpr int kSize = 15;
+/// The drone's position (world, m) at the last visual displacement's time: a stochastic clone,
+/// so that a SLAM displacement p(t1) - p(t0) is one measurement of the state with the right
+/// correlations (never an absolute position in the SLAM's drifting map frame).
+constexpr int kClone = 15;
+/// Relative scale error of the visual displacements: measured = (1 + k) * true (unitless). The
+/// SLAM's metric scale comes from navdata pairs; the pad sightings correct it here.
+constexpr int kVisualScale = 18;
+constexpr int kSize = 19;
 }  // namespace ekf_index
 
 using EkfVector = Eigen::Matrix<double, ekf_index::kSize, 1>;
@@ -78,6 +86,8 @@ struct EkfParams {
   double pad_drift_m = 0.0;           ///< the pad does not move
   double flow_bias_walk_mps = 0.002;  ///< random walk of the flow bias, m/s per sqrt(s)
   double flow_bias_initial_mps = 0.03;  ///< prior std of the flow bias (per axis)
+  double visual_scale_walk = 0.01;      ///< random walk of the visual scale error, per sqrt(s)
+  double visual_scale_initial = 0.05;   ///< prior std of the visual scale error
   // Measurement noise (std).
   double attitude_meas_rad = deg2rad(0.3);
   double yaw_meas_rad = deg2rad(1.0);
@@ -114,12 +124,14 @@ struct EkfEstimate {
   Eigen::Matrix3d pad_rel_cov = Eigen::Matrix3d::Identity();
   Eigen::Vector2d flow_bias_body_mps = Eigen::Vector2d::Zero();  ///< estimated, body x/y
   double ground_offset_m = 0.0;  ///< height of what is below (floor 0, box top)
+  double visual_scale_error = 0.0;  ///< the visual displacements' relative scale error (kVisualScale)
   /// The pad centre relative to the drone's body centre, world axes (pad - p).
   Eigen::Vector3d pad_rel_world() const { return pad_world_m - p_world_m; }
 };
 
 struct EkfStats {
   int navdata_fused = 0, sonar_fused = 0, pad_fused = 0, visual_fused = 0;
+  int visual_displacements_fused = 0, visual_chains_started = 0;
   int gated = 0, too_old = 0, ground_jumps = 0;
 };
 
@@ -141,6 +153,14 @@ class Ekf {
   /// A visual-odometry / SLAM position in its own frame (already scaled to metres and aligned to
   /// odom by the caller), with its std; for the SLAM issue.
   void add_visual_position(TimeNs t_capture_ns, const Eigen::Vector3d& p_odom_m, double std_m);
+  /// A visual-odometry / SLAM displacement of the body, d_odom_m = p(t_capture) - p(t_from)
+  /// (odom axes, metres through the SLAM's current scale), with its std per axis. The filter
+  /// fuses it against its own position clone of t_from (states kClone) and the scale error
+  /// (kVisualScale), then clones the position at t_capture for the next one. t_from_ns < 0 (or a
+  /// t_from that is not the clone's time: a measurement was lost) only starts a new chain;
+  /// new_scale_std > 0 also restarts the scale error at 0 with this std (a new map).
+  void add_visual_displacement(TimeNs t_capture_ns, TimeNs t_from_ns, const Eigen::Vector3d& d_odom_m, double std_m,
+                               double new_scale_std = 0.0);
 
   /// Commits old measurements (call once per control cycle with the current time).
   void advance(TimeNs now_ns);
@@ -160,14 +180,17 @@ class Ekf {
     int sonar_jump_votes = 0;
     double sonar_jump_sum = 0.0;
     double velocity_innovation_power = 0.0;  ///< running mean of the flow innovations^2, (m/s)^2
+    TimeNs clone_t_ns = -1;  ///< time of the position clone (kClone), -1: none
   };
   struct Measurement {
-    enum class Kind { kNavdata, kPad, kVisual } kind;
+    enum class Kind { kNavdata, kPad, kVisual, kVisualDisplacement } kind;
     TimeNs t_ns;
     NavdataMessage nav;
     CameraMount mount;
     Eigen::Vector3d p = Eigen::Vector3d::Zero();
     double std_m = 0.0;
+    TimeNs t_from_ns = -1;        ///< kVisualDisplacement: start of the displacement
+    double new_scale_std = 0.0;   ///< kVisualDisplacement: restart the scale error with this std
   };
   struct TimedCommand {
     TimeNs t_effective_ns;
@@ -180,6 +203,7 @@ class Ekf {
   void fuse(Filter& f, const Measurement& m, EkfStats& st) const;
   void fuse_navdata(Filter& f, const NavdataMessage& m, EkfStats& st) const;
   void fuse_pad(Filter& f, const Measurement& m, EkfStats& st) const;
+  void fuse_visual_displacement(Filter& f, const Measurement& m, EkfStats& st) const;
   template <int M>
   bool update(Filter& f, const Eigen::Matrix<double, M, 1>& innovation,
               const Eigen::Matrix<double, M, ekf_index::kSize>& H,

@@ -27,6 +27,10 @@ struct RunnerParams {
   /// Monocular SLAM on the forward camera (paper 4.3), fused as a delayed position measurement
   /// while it tracks with a metric scale; off: navdata alone between pad sightings.
   bool use_slam = true;
+  /// Fuse the SLAM's frame-to-frame displacements (Ekf::add_visual_displacement: the map frame's
+  /// drift and rescaling never pull the absolute estimate away from the pad sightings) instead of
+  /// its absolute position in odom (Ekf::add_visual_position).
+  bool slam_as_displacement = true;
   slam::SlamParams slam;
 };
 
@@ -96,8 +100,9 @@ class MissionRunner {
 
  private:
   EulerRpy attitude_at(TimeNs t_ns) const;
-  /// Fuses a SLAM position into the estimator when it is tracking with a metric scale.
+  /// Fuses a SLAM displacement (or position) into the estimator when it is tracking with a metric scale.
   void fuse_slam(const slam::SlamOutput& so, RunOutcome& out);
+  int slam_map_id_ = 0;  ///< map of the last fused SLAM output (a new map restarts its scale error)
 
   Drone& drone_;
   RunnerParams params_;

@@ -109,6 +109,14 @@ struct SlamParams {
   ScaleParams scale;
   double metric_rel_std = 0.05;       ///< `metric` once the scale's relative std is below this
   double position_std_base_m = 0.01;  ///< position std of a good frame with ~100 inliers
+  /// Std of the frame-to-frame body displacement (SlamOutput::displacement_odom_m) of a good
+  /// frame with ~100 inliers, metres per axis; plus displacement_std_rel * |displacement|.
+  double displacement_std_base_m = 0.003;
+  double displacement_std_rel = 0.02;
+  /// A displacement spans at least this long (seconds): the pose jitter of single frames is
+  /// nearly independent, so one displacement over 0.3 s is as precise as one over a frame and
+  /// tells the estimator ten times more about the velocity.
+  double displacement_interval_s = 0.3;
 
   // Output.
   /// Once the scale is metric, the output position integrates the map's frame-to-frame camera
@@ -150,6 +158,19 @@ struct SlamOutput {
   double position_std_m = 1.0;  ///< for the EKF's visual position measurement
   /// The camera in the map (map units), valid while tracking (evaluation and debugging).
   Eigen::Isometry3d T_map_cam = Eigen::Isometry3d::Identity();
+  /// The body's displacement since the previous tracked output in the same map, odom axes,
+  /// metres through the current scale: p(t_capture) - p(displacement_from_ns), both poses taken
+  /// in the map as it is now (after this frame's bundle-adjustment merge), so neither the
+  /// map -> odom anchor nor a change of scale between the two outputs moves it. This is what the
+  /// estimator fuses (a drifting, rescaled map frame never pulls its absolute position).
+  /// Only frames with displacement_anchor set carry one (about every displacement_interval_s);
+  /// each is where the next displacement starts. displacement_from_ns < 0 on an anchor: a new
+  /// chain starts here (first tracked frame of a map, after a loss).
+  bool displacement_anchor = false;
+  TimeNs displacement_from_ns = -1;
+  Eigen::Vector3d displacement_odom_m = Eigen::Vector3d::Zero();
+  double displacement_std_m = 1.0;  ///< per axis
+  int map_id = 0;                   ///< increments with every map initialisation (0: none yet)
   double tracking_ms = 0.0;     ///< wall-clock processing time of this frame (statistics only)
   int tracked_points = 0;       ///< map points followed into this frame (expected)
   int inliers = 0;              ///< of which consistent with the pose
