@@ -186,6 +186,7 @@ void Ekf::predict(Filter& f, TimeNs t_ns) const {
     f.P.topRightCorner<kM, kR>() = P12;
     f.P.bottomLeftCorner<kR, kM>() = P12.transpose();
     f.P += Q * dt;
+    f.P = 0.5 * (f.P + f.P.transpose()).eval();
     f.t_ns += step;
   }
 }
@@ -207,6 +208,10 @@ bool Ekf::update(Filter& f, const Eigen::Matrix<double, M, 1>& nu,
   // Joseph form keeps P symmetric positive definite.
   const EkfMatrix IKH = EkfMatrix::Identity() - K * H;
   f.P = IKH * f.P * IKH.transpose() + K * R * K.transpose();
+  // Rounding leaves P slightly asymmetric, and the asymmetry grew through the pad updates until
+  // P lost its positive definiteness (seen as a negative pad-relative variance, the mission
+  // aborting on an "untrustworthy" pad): keep it exactly symmetric.
+  f.P = 0.5 * (f.P + f.P.transpose()).eval();
   return true;
 }
 
