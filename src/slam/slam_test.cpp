@@ -139,6 +139,44 @@ TEST(MonocularSlam, InitialisesOnTheTakeoffAndTracksTheApproach) {
   EXPECT_TRUE(r.out.back().metric) << "scale rel std " << r.out.back().scale_rel_std;
 }
 
+TEST(MonocularSlam, DisplacementsFollowTheTrueMotion) {
+  // GIVEN the rendered take-off and approach
+  const Flight& f = approach_flight();
+  // WHEN the SLAM runs on it
+  const RunResult r = run(f, test_params());
+  // THEN once the scale is metric, every displacement anchor (at least displacement_interval_s
+  // apart) carries the body's motion since the previous one to a few millimetres, and the
+  // chain is unbroken (the flight has no loss)
+  const double interval_s = test_params().displacement_interval_s;
+  int n = 0, chain_starts = 0;
+  double sq = 0, err_len = 0, true_len = 0;
+  TimeNs last_anchor = -1;
+  for (const auto& o : r.out) {
+    if (!o.displacement_anchor) continue;
+    if (last_anchor >= 0) EXPECT_GE(ns_to_s(o.t_capture_ns - last_anchor), interval_s - 1e-6);
+    last_anchor = o.t_capture_ns;
+    if (o.displacement_from_ns < 0) {
+      ++chain_starts;
+      continue;
+    }
+    if (!o.metric) continue;
+    const Eigen::Vector3d d_true = true_position(f, o.t_capture_ns) - true_position(f, o.displacement_from_ns);
+    const Eigen::Vector3d err = f.T_world_odom.linear() * o.displacement_odom_m - d_true;
+    sq += err.squaredNorm();
+    err_len += err.norm();
+    true_len += d_true.norm();
+    EXPECT_GT(o.displacement_std_m, 0.0);
+    ++n;
+  }
+  std::printf("%d displacements: rms error %.4f m, %.1f %% of the motion; %d chain starts\n", n,
+              std::sqrt(sq / std::max(1, n)), 100.0 * err_len / std::max(1e-9, true_len), chain_starts);
+  EXPECT_GE(n, 10);
+  EXPECT_EQ(chain_starts, r.stats.initialisations);
+  // (measured: 5 mm rms, 12 % of this slow flight's 3 cm steps: the pose jitter of single frames)
+  EXPECT_LT(std::sqrt(sq / std::max(1, n)), 0.008);
+  EXPECT_LT(err_len, 0.2 * true_len);
+}
+
 TEST(MonocularSlam, MappingThreadGivesTheSameResultAsSynchronousMapping) {
   const Flight& f = approach_flight();
   SlamParams async = test_params();

@@ -24,8 +24,9 @@ struct RunnerParams {
   double control_period_ms = 30.0;  ///< the AR.Drone wants a command at least every 30 ms
   double max_duration_s = 150.0;
   double min_match_score = 0.0;     ///< extra gate on sightings (the matcher already gates)
-  /// Monocular SLAM on the forward camera (paper 4.3), fused as a delayed position measurement
-  /// while it tracks with a metric scale; off: navdata alone between pad sightings.
+  /// Monocular SLAM on the forward camera (paper 4.3), fused as delayed displacement (or
+  /// position) measurements while it tracks with a metric scale; off: navdata alone between pad
+  /// sightings.
   bool use_slam = true;
   /// Fuse the SLAM's frame-to-frame displacements (Ekf::add_visual_displacement: the map frame's
   /// drift and rescaling never pull the absolute estimate away from the pad sightings) instead of
