@@ -35,22 +35,36 @@ EulerRpy MissionRunner::attitude_at(TimeNs t) const {
   return best;
 }
 
+namespace {
+// Prior std of the relative error of a new map's scale (its first estimate comes from the
+// navdata baseline of the initialisation or a few navdata pairs).
+constexpr double kSlamScalePriorStd = 0.3;
+}  // namespace
+
 void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
   ++out.slam_frames;
   out.slam_max_ms = std::max(out.slam_max_ms, so.tracking_ms);
   if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
   const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
-  if (!tracking || !so.metric) return;  // lost or no scale yet: the filter runs on navdata alone
+  if (!tracking) return;  // lost: the filter runs on navdata alone
   if (params_.slam_as_displacement) {
     if (!so.displacement_anchor) return;  // between two anchors: nothing to fuse
     // The displacement since the previous output; the filter checks that it holds that output's
-    // clone (else, after a loss or a non-metric stretch, this one only starts a new chain). A new
-    // map restarts the filter's estimate of the visual scale error with the map's scale std.
+    // clone (else, after a loss, this one only starts a new chain). Fused from the map's first
+    // frames, metric or not: the displacements go in through one scale per map (the SLAM's scale
+    // when the map's first anchor came), and the filter learns that scale's error (kVisualScale,
+    // restarted with a wide prior for every new map) from the pad sightings, the sonar and the
+    // flow, instead of taking the SLAM's navdata-based estimate as metric.
     const bool new_map = so.map_id != slam_map_id_;
-    slam_map_id_ = so.map_id;
-    ekf_.add_visual_displacement(so.t_capture_ns, so.displacement_from_ns, so.displacement_odom_m,
-                                 so.displacement_std_m, new_map ? std::max(0.01, so.scale_rel_std) : 0.0);
+    if (new_map) {
+      slam_map_id_ = so.map_id;
+      slam_ref_scale_ = so.scale_m_per_unit;
+    }
+    const double to_ref = slam_ref_scale_ / so.scale_m_per_unit;
+    ekf_.add_visual_displacement(so.t_capture_ns, so.displacement_from_ns, to_ref * so.displacement_odom_m,
+                                 to_ref * so.displacement_std_m, new_map ? kSlamScalePriorStd : 0.0);
   } else {
+    if (!so.metric) return;  // no scale yet
     ekf_.add_visual_position(so.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
   }
   ++out.slam_fused;  // (displacements: the anchors fused)

@@ -104,6 +104,7 @@ class MissionRunner {
   /// Fuses a SLAM displacement (or position) into the estimator when it is tracking with a metric scale.
   void fuse_slam(const slam::SlamOutput& so, RunOutcome& out);
   int slam_map_id_ = 0;  ///< map of the last fused SLAM output (a new map restarts its scale error)
+  double slam_ref_scale_ = 1.0;  ///< metres per map unit the displacements of that map are fused through
 
   Drone& drone_;
   RunnerParams params_;
