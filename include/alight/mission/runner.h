@@ -24,9 +24,14 @@ struct RunnerParams {
   double control_period_ms = 30.0;  ///< the AR.Drone wants a command at least every 30 ms
   double max_duration_s = 150.0;
   double min_match_score = 0.0;     ///< extra gate on sightings (the matcher already gates)
-  /// Monocular SLAM on the forward camera (paper 4.3), fused as a delayed position measurement
-  /// while it tracks with a metric scale; off: navdata alone between pad sightings.
+  /// Monocular SLAM on the forward camera (paper 4.3), fused as delayed displacement (or
+  /// position) measurements while it tracks with a metric scale; off: navdata alone between pad
+  /// sightings.
   bool use_slam = true;
+  /// Fuse the SLAM's frame-to-frame displacements (Ekf::add_visual_displacement: the map frame's
+  /// drift and rescaling never pull the absolute estimate away from the pad sightings) instead of
+  /// its absolute position in odom (Ekf::add_visual_position).
+  bool slam_as_displacement = true;
   slam::SlamParams slam;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
   /// priority for the flight (granted to root or with CAP_SYS_NICE; refused, it keeps its own),
@@ -121,8 +126,10 @@ class MissionRunner {
 
  private:
   EulerRpy attitude_at(TimeNs t_ns) const;
-  /// Fuses a SLAM position into the estimator when it is tracking with a metric scale.
+  /// Fuses a SLAM displacement (or position) into the estimator when it is tracking with a metric scale.
   void fuse_slam(const slam::SlamOutput& so, RunOutcome& out);
+  int slam_map_id_ = 0;  ///< map of the last fused SLAM output (a new map restarts its scale error)
+  double slam_ref_scale_ = 1.0;  ///< metres per map unit the displacements of that map are fused through
 
   Drone& drone_;
   RunnerParams params_;
