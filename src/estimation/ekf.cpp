@@ -74,7 +74,7 @@ void Ekf::add_navdata(const NavdataMessage& m) {
     ++stats_.too_old;
     return;
   }
-  Measurement meas{Measurement::Kind::kNavdata, t, m, {}, {}, 0.0};
+  Measurement meas{Measurement::Kind::kNavdata, t, m, {}, Eigen::Vector3d::Zero(), 0.0};
   insert_sorted(pending_, std::move(meas));
 }
 
@@ -93,7 +93,7 @@ void Ekf::add_visual_position(TimeNs t, const Eigen::Vector3d& p, double std_m) 
     ++stats_.too_old;
     return;
   }
-  insert_sorted(pending_, Measurement{Measurement::Kind::kVisual, t, {}, {}, p, std_m});
+  insert_sorted(pending_, Measurement{Measurement::Kind::kVisual, t, {}, CameraMount{}, p, std_m});
 }
 
 void Ekf::add_visual_displacement(TimeNs t, TimeNs t_from, const Eigen::Vector3d& d, double std_m,

@@ -153,7 +153,9 @@ TEST(MonocularSlam, DisplacementsFollowTheTrueMotion) {
   TimeNs last_anchor = -1;
   for (const auto& o : r.out) {
     if (!o.displacement_anchor) continue;
-    if (last_anchor >= 0) EXPECT_GE(ns_to_s(o.t_capture_ns - last_anchor), interval_s - 1e-6);
+    if (last_anchor >= 0) {
+      EXPECT_GE(ns_to_s(o.t_capture_ns - last_anchor), interval_s - 1e-6);
+    }
     last_anchor = o.t_capture_ns;
     if (o.displacement_from_ns < 0) {
       ++chain_starts;
