@@ -597,13 +597,10 @@ void EllipseDetector::propose(const Ellipse& e) {
   proposals_.push_back(pr);
 }
 
-namespace {
-
-// The parameters of the second pass on a region upsampled by k: the lengths that the paper and
-// the defaults give in pixels of the detector's input apply to the upsampled pixels (the
-// ellipses still come out in output coordinates through the region's point map, so lengths
-// compared with output coordinates are divided by k).
-EllipseParams fine_params(const EllipseParams& p, int k) {
+// The lengths that the paper and the defaults give in pixels of the detector's input apply to the
+// upsampled pixels (the ellipses still come out in output coordinates through the region's point
+// map, so lengths compared with output coordinates are divided by k).
+EllipseParams second_pass_params(const EllipseParams& p, int k) {
   EllipseParams f = p;
   const double s = 1.0 / k;
   f.dp_epsilon_px *= s;
@@ -619,6 +616,8 @@ EllipseParams fine_params(const EllipseParams& p, int k) {
   f.min_coverage = std::max(f.min_coverage, 0.7);
   return f;
 }
+
+namespace {
 
 // Bilinear sample of a CV_32FC2 map at (x, y), clamped to the map.
 cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
@@ -778,7 +777,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     for (const Cluster& cl : clusters) try_fit(cl.members, cl.box, 1.0, true);
   }
   if (proposals_.empty()) return;
-  if (!fine_) fine_ = std::make_unique<EllipseDetector>(fine_params(params_, k));
+  if (!fine_) fine_ = std::make_unique<EllipseDetector>(second_pass_params(params_, k));
   std::sort(proposals_.begin(), proposals_.end(), [](const Proposal& x, const Proposal& y) {
     return x.e.coverage * x.e.support > y.e.coverage * y.e.support;
   });

@@ -94,10 +94,9 @@ TEST(Ekf, DelayCompensationBeatsFusingOnArrival) {
       << "with " << with.pad_rel_rmse_m << " without " << without.pad_rel_rmse_m;
 }
 
-// GIVEN optical-flow velocities with a per-flight bias of several cm/s and the pad in view of the
-// bottom camera for 8 s, WHEN the pad then leaves the view for 10 s (a recovery), THEN the
-// estimate of the pad relative to the drone drifts far less with the bias learnt than without.
-double drift_after_blackout(double bias_prior_mps) {
+// A simulated drone hovering 1 m up near the pad, its flow velocities biased by ~5 cm/s, no
+// camera frames (the tests below make the pad observations themselves).
+SimParams hovering_with_biased_flow() {
   SimParams p;
   p.seed = 11;
   p.render_frames = false;
@@ -106,6 +105,14 @@ double drift_after_blackout(double bias_prior_mps) {
   p.start.on_ground = false;
   p.sensors.velocity_bias_std_mps = 0.05;
   p.sensors.velocity_scale_error_std = 0.0;
+  return p;
+}
+
+// GIVEN optical-flow velocities with a per-flight bias of several cm/s and the pad in view of the
+// bottom camera for 8 s, WHEN the pad then leaves the view for 10 s (a recovery), THEN the
+// estimate of the pad relative to the drone drifts far less with the bias learnt than without.
+double drift_after_blackout(double bias_prior_mps) {
+  const SimParams p = hovering_with_biased_flow();
   Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
   EkfParams ep;
   ep.flow_bias_initial_mps = bias_prior_mps;
@@ -155,14 +162,7 @@ struct VisualRun {
   EkfStats stats;
 };
 VisualRun visual_blackout_run(VisualMode mode) {
-  SimParams p;
-  p.seed = 11;
-  p.render_frames = false;
-  p.start.p_world_m = {0.1, -0.1, 1.0};
-  p.start.flight_state = FlightState::kHovering;
-  p.start.on_ground = false;
-  p.sensors.velocity_bias_std_mps = 0.05;
-  p.sensors.velocity_scale_error_std = 0.0;
+  const SimParams p = hovering_with_biased_flow();
   Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
   Ekf ekf;
   const CameraMount bottom = ardrone_mount(CameraId::kBottom);

@@ -421,16 +421,8 @@ struct Worker {
                          cv::Rect(0, 0, gray.cols, gray.rows);
     for (int k : {2, 3}) {
       if (roi.width < 4 || roi.height < 4) break;
-      // The second pass's own parameters at k (EllipseDetector's step 7).
-      EllipseParams f = base;
+      const EllipseParams f = second_pass_params(base, k);  // step 7's own parameters at k
       const double inv = 1.0 / k;
-      f.dp_epsilon_px *= inv;
-      f.short_segment_px *= inv;
-      f.group_max_gap_px *= inv;
-      f.max_rms_px *= inv;
-      f.inlier_px *= inv;
-      f.refine_upsample = 0;
-      f.min_coverage = std::max(f.min_coverage, 0.7);
       cv::Mat up, map(roi.height * k, roi.width * k, CV_32FC2);
       cv::resize(gray(roi), up, map.size(), 0, 0, cv::INTER_LINEAR);
       // Upsampled pixel (x, y) is raw pixel (roi.x + (x + 0.5) / k - 0.5, ...); bilinear in pm.

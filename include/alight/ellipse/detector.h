@@ -90,6 +90,9 @@ struct EllipseStats {
   int refine_regions = 0, refine_found = 0;  ///< second pass: regions run, ellipses found there
 };
 
+/// The parameters of step 7's second pass on a region upsampled k times, from the first pass's.
+EllipseParams second_pass_params(const EllipseParams& p, int k);
+
 /// The detector with its reusable per-frame buffers (not thread safe; one per thread).
 class EllipseDetector {
  public:
