@@ -100,8 +100,9 @@ double board_coverage(const std::vector<std::vector<cv::Point2f>>& views, int co
   int covered = 0;
   for (int gy = 0; gy < grid; ++gy)
     for (int gx = 0; gx < grid; ++gx) {
-      const cv::Point2f centre((static_cast<float>(gx) + 0.5f) * image_size.width / grid,
-                               (static_cast<float>(gy) + 0.5f) * image_size.height / grid);
+      const cv::Point2f centre(
+          (static_cast<float>(gx) + 0.5f) * static_cast<float>(image_size.width) / static_cast<float>(grid),
+          (static_cast<float>(gy) + 0.5f) * static_cast<float>(image_size.height) / static_cast<float>(grid));
       for (const auto& o : outlines)
         if (cv::pointPolygonTest(o, centre, false) >= 0) {
           ++covered;

@@ -168,7 +168,7 @@ TEST(Calibration, AViewWithShiftedCornersIsRejectedAsAnOutlier) {
   auto views = detect_all(varied_poses(), &not_found);
   ASSERT_GE(views.size(), 10u);
   for (std::size_t k = 0; k < views[3].corners.size(); ++k)  // a mislabelled detection
-    views[3].corners[k].x += static_cast<float>((k % 7) * 1.5);
+    views[3].corners[k].x += 1.5f * static_cast<float>(k % 7);
   CalibrationParams p;
   p.board = board();
   auto r = calibrate_chessboard(views, cv::Size(640, 480), p);

@@ -271,8 +271,8 @@ TEST(Renderer, FloorAndWallsAreTexturedForTracking) {
   cv::FAST(img, kps, 20);
   int wall = 0, floor = 0;
   for (const auto& k : kps) {
-    wall += k.pt.y < 0.3f * img.rows;
-    floor += k.pt.y > 0.55f * img.rows;
+    wall += k.pt.y < 0.3f * static_cast<float>(img.rows);
+    floor += k.pt.y > 0.55f * static_cast<float>(img.rows);
   }
   std::printf("FAST(20) corners: %zu, walls (top) %d, floor (bottom) %d\n", kps.size(), wall,
               floor);

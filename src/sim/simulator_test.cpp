@@ -123,7 +123,9 @@ TEST(Simulator, SwitchingCameraTakesTime) {
         first_bottom = f.t_capture_ns;
         EXPECT_GT(cv::mean(f.image)[0], 120);  // the bottom camera's picture
       }
-      if (f.t_capture_ns > t_switch + ms_to_ns(30)) EXPECT_EQ(f.camera, CameraId::kBottom);
+      if (f.t_capture_ns > t_switch + ms_to_ns(30)) {
+        EXPECT_EQ(f.camera, CameraId::kBottom);
+      }
     }
   }
   ASSERT_GT(first_bottom, 0);
