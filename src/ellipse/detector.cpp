@@ -633,6 +633,23 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 
 }  // namespace
 
+void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map, cv::Mat& up,
+                     cv::Mat& up_map) {
+  cv::resize(src(r), up, cv::Size(r.width * k, r.height * k), 0, 0, cv::INTER_LINEAR);
+  // Upsampled pixel (x, y) is input pixel (r.x + (x + 0.5) / k - 0.5, ...) (cv::resize's
+  // pixel-centre convention), and through the point map an output position.
+  up_map.create(up.size(), CV_32FC2);
+  const float inv_k = 1.0f / float(k), off = 0.5f * inv_k - 0.5f;
+  for (int y = 0; y < up_map.rows; ++y) {
+    cv::Point2f* row = up_map.ptr<cv::Point2f>(y);
+    const float ry = float(r.y) + float(y) * inv_k + off;
+    for (int x = 0; x < up_map.cols; ++x) {
+      const float rx = float(r.x) + float(x) * inv_k + off;
+      row[x] = point_map ? sample_map(*point_map, rx, ry) : cv::Point2f(rx, ry);
+    }
+  }
+}
+
 // Step 7: steps 1-6 again on the regions of the small rejected candidates, upsampled.
 
 void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
@@ -812,19 +829,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     regions.push_back(r);
   }
   for (const cv::Rect& r : regions) {
-    cv::resize(src(r), roi_up_, cv::Size(r.width * k, r.height * k), 0, 0, cv::INTER_LINEAR);
-    // Upsampled pixel (x, y) is input pixel (r.x + (x + 0.5) / k - 0.5, ...) (cv::resize's
-    // pixel-centre convention), and through the point map an output position.
-    roi_map_.create(roi_up_.size(), CV_32FC2);
-    const float inv_k = 1.0f / float(k), off = 0.5f * inv_k - 0.5f;
-    for (int y = 0; y < roi_map_.rows; ++y) {
-      cv::Point2f* row = roi_map_.ptr<cv::Point2f>(y);
-      const float ry = float(r.y) + float(y) * inv_k + off;
-      for (int x = 0; x < roi_map_.cols; ++x) {
-        const float rx = float(r.x) + float(x) * inv_k + off;
-        row[x] = point_map ? sample_map(*point_map, rx, ry) : cv::Point2f(rx, ry);
-      }
-    }
+    upsample_region(src, r, k, point_map, roi_up_, roi_map_);
     EllipseStats fst;
     const std::vector<Ellipse> more = fine_->detect(roi_up_, &fst, &roi_map_);
     ++st.refine_regions;

@@ -108,6 +108,23 @@ SimParams hovering_with_biased_flow() {
   return p;
 }
 
+// One 30 ms cycle of the blackout flights: a gentle sway command, the navdata into the filter,
+// and a bottom-camera pad observation (5 mm noise) every other cycle while the pad is in view
+// (the first 8 s).
+void sway_cycle(int cycle, Simulator& sim, Ekf& ekf, std::mt19937& rng, std::normal_distribution<double>& n01) {
+  const double t = cycle * 0.03;
+  DroneCommand u{0.15 * std::sin(t * 0.7), 0.15 * std::sin(t * 0.5), 0.0, 0.0, false};
+  sim.set_command(u);
+  ekf.add_command(sim.now_ns(), u);
+  auto in = sim.spin(ms_to_ns(30));
+  for (const auto& m : in.navdata) ekf.add_navdata(m);
+  if (t < 8.0 && cycle % 2 == 0) {
+    Eigen::Vector3d p_cam = sim.T_world_cam(CameraId::kBottom).inverse() * kPadWorld;
+    p_cam += 0.005 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    ekf.add_pad_observation(sim.now_ns(), sim.now_ns(), ardrone_mount(CameraId::kBottom), p_cam);
+  }
+}
+
 // GIVEN optical-flow velocities with a per-flight bias of several cm/s and the pad in view of the
 // bottom camera for 8 s, WHEN the pad then leaves the view for 10 s (a recovery), THEN the
 // estimate of the pad relative to the drone drifts far less with the bias learnt than without.
@@ -117,22 +134,11 @@ double drift_after_blackout(double bias_prior_mps) {
   EkfParams ep;
   ep.flow_bias_initial_mps = bias_prior_mps;
   Ekf ekf(ep);
-  const CameraMount bottom = ardrone_mount(CameraId::kBottom);
   std::mt19937 rng(5);
   std::normal_distribution<double> n01;
   Eigen::Vector3d err_at_blackout = Eigen::Vector3d::Zero();
   for (int cycle = 0; cycle < 600; ++cycle) {  // 18 s
-    const double t = cycle * 0.03;
-    DroneCommand u{0.15 * std::sin(t * 0.7), 0.15 * std::sin(t * 0.5), 0.0, 0.0, false};
-    sim.set_command(u);
-    ekf.add_command(sim.now_ns(), u);
-    auto in = sim.spin(ms_to_ns(30));
-    for (const auto& m : in.navdata) ekf.add_navdata(m);
-    if (t < 8.0 && cycle % 2 == 0) {
-      Eigen::Vector3d p_cam = sim.T_world_cam(CameraId::kBottom).inverse() * kPadWorld;
-      p_cam += 0.005 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-      ekf.add_pad_observation(sim.now_ns(), sim.now_ns(), bottom, p_cam);
-    }
+    sway_cycle(cycle, sim, ekf, rng, n01);
     ekf.advance(sim.now_ns());
     const EkfEstimate e = ekf.estimate(sim.now_ns());
     const Eigen::Vector3d err = e.pad_rel_world() - (kPadWorld - sim.truth().p_world_m);
@@ -165,7 +171,6 @@ VisualRun visual_blackout_run(VisualMode mode) {
   const SimParams p = hovering_with_biased_flow();
   Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
   Ekf ekf;
-  const CameraMount bottom = ardrone_mount(CameraId::kBottom);
   std::mt19937 rng(5);
   std::normal_distribution<double> n01;
   const Eigen::Vector3d p0 = p.start.p_world_m;
@@ -188,16 +193,7 @@ VisualRun visual_blackout_run(VisualMode mode) {
   VisualRun r;
   for (int cycle = 0; cycle < 600; ++cycle) {  // 18 s; the pad is in view until 8 s
     const double t = cycle * 0.03;
-    DroneCommand u{0.15 * std::sin(t * 0.7), 0.15 * std::sin(t * 0.5), 0.0, 0.0, false};
-    sim.set_command(u);
-    ekf.add_command(sim.now_ns(), u);
-    auto in = sim.spin(ms_to_ns(30));
-    for (const auto& m : in.navdata) ekf.add_navdata(m);
-    if (t < 8.0 && cycle % 2 == 0) {
-      Eigen::Vector3d p_cam = sim.T_world_cam(CameraId::kBottom).inverse() * kPadWorld;
-      p_cam += 0.005 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
-      ekf.add_pad_observation(sim.now_ns(), sim.now_ns(), bottom, p_cam);
-    }
+    sway_cycle(cycle, sim, ekf, rng, n01);
     // The visual input every 0.3 s (positions: every cycle), 60 ms late, 2 mm of jitter per pose.
     if (mode != VisualMode::kNone && t > 1.0 && (mode == VisualMode::kPosition || cycle % 10 == 0)) {
       const Eigen::Vector3d p_true = sim.truth().p_world_m;

@@ -422,25 +422,8 @@ struct Worker {
     for (int k : {2, 3}) {
       if (roi.width < 4 || roi.height < 4) break;
       const EllipseParams f = second_pass_params(base, k);  // step 7's own parameters at k
-      const double inv = 1.0 / k;
-      cv::Mat up, map(roi.height * k, roi.width * k, CV_32FC2);
-      cv::resize(gray(roi), up, map.size(), 0, 0, cv::INTER_LINEAR);
-      // Upsampled pixel (x, y) is raw pixel (roi.x + (x + 0.5) / k - 0.5, ...); bilinear in pm.
-      for (int y = 0; y < map.rows; ++y) {
-        for (int x = 0; x < map.cols; ++x) {
-          const float rx = std::clamp(static_cast<float>(roi.x) + (static_cast<float>(x) + 0.5f) *
-                                      static_cast<float>(inv) - 0.5f, 0.0f, static_cast<float>(pm.cols - 1));
-          const float ry = std::clamp(static_cast<float>(roi.y) + (static_cast<float>(y) + 0.5f) *
-                                      static_cast<float>(inv) - 0.5f, 0.0f, static_cast<float>(pm.rows - 1));
-          const int ix = std::min(static_cast<int>(rx), pm.cols - 2);
-          const int iy = std::min(static_cast<int>(ry), pm.rows - 2);
-          const float fx = rx - static_cast<float>(ix), fy = ry - static_cast<float>(iy);
-          const cv::Point2f* r0 = pm.ptr<cv::Point2f>(iy) + ix;
-          const cv::Point2f* r1 = pm.ptr<cv::Point2f>(iy + 1) + ix;
-          const cv::Point2f top = r0[0] + (r0[1] - r0[0]) * fx, bot = r1[0] + (r1[1] - r1[0]) * fx;
-          map.at<cv::Point2f>(y, x) = top + (bot - top) * fy;
-        }
-      }
+      cv::Mat up, map;
+      upsample_region(gray, roi, k, &pm, up, map);
       out += fmt::format(" oracle{}x={}", k, hits(EllipseDetector(f).detect(up, nullptr, &map)));
     }
     const auto& d = fr.view.degradation;

@@ -93,6 +93,12 @@ struct EllipseStats {
 /// The parameters of step 7's second pass on a region upsampled k times, from the first pass's.
 EllipseParams second_pass_params(const EllipseParams& p, int k);
 
+/// Step 7's input for region r of src (CV_8UC1): up, the region upsampled k times (bilinear), and
+/// up_map (CV_32FC2), the output position of each of its pixels through point_map (src's own
+/// pixel positions when null). Both buffers are reused when their size fits.
+void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map, cv::Mat& up,
+                     cv::Mat& up_map);
+
 /// The detector with its reusable per-frame buffers (not thread safe; one per thread).
 class EllipseDetector {
  public:
