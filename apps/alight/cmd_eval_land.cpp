@@ -53,14 +53,15 @@ int run_eval_land(const EvalLandArgs& a) {
     std::fprintf(stderr, "\r[%s%s] %d/%d  on pad %d  other %d", std::string(filled, '#').c_str(),
                  std::string(width - filled, '-').c_str(), done, total, ok, bad);
     if (a.verbose) {
-      std::fprintf(stderr, "\n  seed %llu: %s error %.3f m approach %.3f m %.1f s %s\n",
+      std::fprintf(stderr, "\n  seed %llu: %s error %.3f m approach %.3f m (navigation %.3f m) %.1f s %s\n",
                    static_cast<unsigned long long>(run.seed), run.result.on_pad ? "on pad" : "NOT on pad",
-                   run.result.final_error_m, run.result.approach_error_m, run.result.duration_s,
+                   run.result.final_error_m, run.result.approach_error_m, run.result.approach_estimate_error_m,
+                   run.result.duration_s,
                    run.result.abort_reason.c_str());
       if (run.navdata_only)
-        std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m %s\n",
+        std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m (navigation %.3f m) %s\n",
                      run.navdata_only->on_pad ? "on pad" : "NOT on pad", run.navdata_only->final_error_m,
-                     run.navdata_only->approach_error_m, run.navdata_only->abort_reason.c_str());
+                     run.navdata_only->approach_error_m, run.navdata_only->approach_estimate_error_m, run.navdata_only->abort_reason.c_str());
     }
     if (done == total) std::fprintf(stderr, "\n");
   };
@@ -79,6 +80,11 @@ int run_eval_land(const EvalLandArgs& a) {
                         {"approach_error_navdata_only_mean_m",
                          s.approach_error_navdata_only_mean_m >= 0 ? nlohmann::json(round_to(s.approach_error_navdata_only_mean_m, 4))
                                                                    : nlohmann::json(nullptr)},
+                        {"approach_estimate_error_mean_m", round_to(s.approach_estimate_error_mean_m, 4)},
+                        {"approach_estimate_error_navdata_only_mean_m",
+                         s.approach_estimate_error_navdata_only_mean_m >= 0
+                             ? nlohmann::json(round_to(s.approach_estimate_error_navdata_only_mean_m, 4))
+                             : nlohmann::json(nullptr)},
                         {"success_rate_navdata_only",
                          s.success_rate_navdata_only >= 0 ? nlohmann::json(round_to(s.success_rate_navdata_only, 4))
                                                           : nlohmann::json(nullptr)},
@@ -106,11 +112,14 @@ int run_eval_land(const EvalLandArgs& a) {
                "   (paper: 15.7 +- 10.6 cm)\n",
                100 * s.landing_error_mean_m, 100 * s.landing_error_std_m, 100 * s.landing_error_p95_m,
                100 * s.landing_error_max_m);
-    fmt::print("  approach error         mean {:.1f} cm (end of the approach, before centring)\n",
-               100 * s.approach_error_mean_m);
+    fmt::print("  approach error         mean {:.1f} cm (end of the approach, before centring), of which "
+               "navigation {:.1f} cm (estimate - truth)\n",
+               100 * s.approach_error_mean_m, 100 * s.approach_estimate_error_mean_m);
     if (s.approach_error_navdata_only_mean_m >= 0)
-      fmt::print("  without SLAM           approach error mean {:.1f} cm, landed on the pad {:.1f} % (same seeds)\n",
-                 100 * s.approach_error_navdata_only_mean_m, 100 * s.success_rate_navdata_only);
+      fmt::print("  without SLAM           approach error mean {:.1f} cm, navigation {:.1f} cm, landed on the pad "
+                 "{:.1f} % (same seeds)\n",
+                 100 * s.approach_error_navdata_only_mean_m, 100 * s.approach_estimate_error_navdata_only_mean_m,
+                 100 * s.success_rate_navdata_only);
     if (!a.no_slam)
       fmt::print("  SLAM                   {:.1f} % of forward frames fused, {:.1f} % lost, slowest frame {:.1f} ms\n",
                  100 * s.slam_fused_share, 100 * s.slam_lost_share, s.slam_max_ms);

@@ -229,6 +229,7 @@ RunOutcome MissionRunner::run() {
       rec.t_ns = now;
       rec.state = mission_.state();
       rec.estimate = mi.estimate;
+      rec.estimate_now = ekf_.estimate(now);
       rec.setpoint = mission_.setpoint();
       rec.command = mo.command;
       rec.cycle_ms = cycle_ms;

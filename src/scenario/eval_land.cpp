@@ -140,6 +140,7 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   for (auto& t : pool) t.join();
 
   std::vector<double> errors, approach, approach_navdata_only, perception_medians;
+  std::vector<double> approach_estimate, approach_estimate_navdata_only;
   double time_sum = 0;
   int success = 0, success_navdata_only = 0;
   long slam_frames = 0, slam_fused = 0, slam_lost = 0;
@@ -148,6 +149,8 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     if (r.navdata_only) {
       if (r.navdata_only->on_pad) ++success_navdata_only;
       if (r.navdata_only->approach_error_m >= 0) approach_navdata_only.push_back(r.navdata_only->approach_error_m);
+      if (r.navdata_only->approach_estimate_error_m >= 0)
+        approach_estimate_navdata_only.push_back(r.navdata_only->approach_estimate_error_m);
     }
     slam_frames += res.outcome.slam_frames;
     slam_fused += res.outcome.slam_fused;
@@ -159,6 +162,7 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
       time_sum += res.duration_s;
     }
     if (res.approach_error_m >= 0) approach.push_back(res.approach_error_m);
+    if (res.approach_estimate_error_m >= 0) approach_estimate.push_back(res.approach_estimate_error_m);
     if (res.aborted) ++sum.aborted;
     if (res.touched_down_off_pad && !res.aborted) ++sum.off_pad_unreported;
     sum.max_cycle_ms = std::max(sum.max_cycle_ms, res.outcome.max_cycle_ms);
@@ -182,8 +186,10 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
     sum.time_to_land_mean_s = time_sum / static_cast<double>(errors.size());
   }
   sum.approach_error_mean_m = mean(approach);
+  sum.approach_estimate_error_mean_m = mean(approach_estimate);
   if (baseline) {
     sum.approach_error_navdata_only_mean_m = mean(approach_navdata_only);
+    sum.approach_estimate_error_navdata_only_mean_m = mean(approach_estimate_navdata_only);
     sum.success_rate_navdata_only = p.runs > 0 ? static_cast<double>(success_navdata_only) / p.runs : 0.0;
   }
   if (slam_frames > 0) {

@@ -67,6 +67,14 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
     if (observer.on_transition) observer.on_transition(tr);
   };
   runner.on_cycle = [&](const CycleRecord& rec) {
+    if (rec.state == MissionState::kSwitchToBottom && result.approach_estimate_error_m < 0) {
+      // The first cycle after the approach ended: the estimate and the truth at the same time. The
+      // estimator's world frame is the drone's at the start (its position and heading).
+      const Eigen::Vector3d true_rel = scene.pad->T_world_pad.translation() - sim.truth().p_world_m;
+      const Eigen::Vector3d est_rel =
+          Eigen::AngleAxisd(sp.start.attitude_rad.yaw, Eigen::Vector3d::UnitZ()) * rec.estimate_now.pad_rel_world();
+      result.approach_estimate_error_m = (est_rel - true_rel).head<2>().norm();
+    }
     if (observer.on_cycle) observer.on_cycle({rec.t_ns, sim.truth(), rec});
   };
   runner.on_inputs = observer.on_inputs;

@@ -33,8 +33,24 @@ TEST(SimLanding, PaperSetupLandsOnThePad) {
   EXPECT_TRUE(r.on_pad);
   EXPECT_LT(r.landing_error_m, 0.06);
   EXPECT_GE(r.approach_error_m, 0.0);
+  EXPECT_GE(r.approach_estimate_error_m, 0.0);
+  EXPECT_LT(r.approach_estimate_error_m, 0.05);
   // (The 30 ms deadline is wall-clock: measured by `alight eval land`, not asserted here.)
   EXPECT_GT(r.outcome.cycles, 100);
+}
+
+// The navigation error compares the estimator's frame (the drone's start heading) with the world:
+// from a start that faces +y, an error in that rotation would show as ~10 cm.
+TEST(SimLanding, ApproachNavigationErrorIsMeasuredInTheWorldFrame) {
+  const World& w = world();
+  SimLandingConfig c = paper_setup(w.scene, w.front, w.bottom, 3);
+  const Eigen::Vector3d pad = c.scene->pad->T_world_pad.translation();
+  c.sim.start.p_world_m = {pad.x(), pad.y() - 1.2, 0.0};
+  c.sim.start.attitude_rad.yaw = kPi / 2;
+  const SimLandingResult r = fly_sim_landing(c);
+  EXPECT_TRUE(r.on_pad) << r.abort_reason;
+  ASSERT_GE(r.approach_estimate_error_m, 0.0);
+  EXPECT_LT(r.approach_estimate_error_m, 0.05);
 }
 
 TEST(SimLanding, NoPadInViewAbortsSafely) {

@@ -44,7 +44,8 @@ struct RunnerParams {
 struct CycleRecord {
   TimeNs t_ns = 0;
   MissionState state = MissionState::kTakeoff;
-  EkfEstimate estimate;
+  EkfEstimate estimate;      ///< what the mission flew by: the estimate for t_ns + the control delay
+  EkfEstimate estimate_now;  ///< the estimate for t_ns itself (to compare with the truth at t_ns)
   Setpoint setpoint;
   DroneCommand command;
   double cycle_ms = 0.0;  ///< wall-clock time from inputs to command (perception excluded)

@@ -51,6 +51,8 @@ struct EvalLandSummary {
   double approach_error_mean_m = 0;
   /// The same flights with the SLAM off (when EvalLandParams::navdata_baseline): -1 if not flown.
   double approach_error_navdata_only_mean_m = -1;
+  /// The navigation part of it (SimLandingResult::approach_estimate_error_m), with and without SLAM.
+  double approach_estimate_error_mean_m = 0, approach_estimate_error_navdata_only_mean_m = -1;
   double success_rate_navdata_only = -1;
   double time_to_land_mean_s = 0;
   /// SLAM over all flights (with it on): share of forward frames fused, lost, slowest frame.

@@ -41,6 +41,10 @@ struct SimLandingResult {
   std::string abort_reason;
   double landing_error_m = -1;   ///< bottom camera to pad centre, horizontal (on the ground)
   double approach_error_m = -1;  ///< the same at the end of the approach, before centring
+  /// The navigation error at the end of the approach: the estimated horizontal position of the
+  /// pad relative to the drone's body, minus the true one (world axes), m. approach_error_m is this
+  /// plus where the controller had brought the drone (within the approach tolerance of the target).
+  double approach_estimate_error_m = -1;
   double final_error_m = -1;     ///< the same at the end of the run, whatever happened
   double duration_s = 0;
   bool touched_down_off_pad = false;  ///< on the ground but not on the pad
