@@ -40,6 +40,10 @@ struct ModeResult {
   double total_cpu = 0;  // median thread CPU time of detect(), ms
   // Ellipse sub-stages (EllipseStats), medians of the fastest run per frame, ms; fits per frame.
   double edges = 0, link = 0, lines = 0, curves = 0, group = 0, refine = 0, fits = 0;
+  // The cascade's worst case: frames where the first pass verified no landpad, so the ellipse
+  // detector's second pass ran and its ellipses were matched too; median total ms (NaN if none).
+  int second_pass_frames = 0;
+  double second_pass_total = 0;
 };
 
 double thread_cpu_ms() {
@@ -59,7 +63,7 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
   for (std::size_t i = 0; i < std::min<std::size_t>(5, frames.size()); ++i)
     det.detect(frames[i].image, ctx);  // warm up
   std::vector<double> r, e, m, p, t, cpu, dist;
-  std::vector<double> se, sl, sd, sc, sg, sr, sf;
+  std::vector<double> se, sl, sd, sc, sg, sr, sf, t2;
   ModeResult out;
   for (const Frame& f : frames) {
     ctx.attitude = f.attitude;
@@ -97,6 +101,7 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
     m.push_back(best.match_ms);
     p.push_back(best.pose_ms);
     t.push_back(best.total_ms);
+    if (res.second_pass) t2.push_back(best.total_ms);
     cpu.push_back(best_cpu);
     se.push_back(best_st.edges_ms);
     sl.push_back(best_st.link_ms);
@@ -120,6 +125,8 @@ ModeResult run_mode(const std::vector<Frame>& frames, const CameraInfo& cam, Rec
   out.match = eval::quantile(m, 0.5);
   out.pose = eval::quantile(p, 0.5);
   out.total = eval::quantile(t, 0.5);
+  out.second_pass_frames = static_cast<int>(t2.size());
+  out.second_pass_total = eval::quantile(t2, 0.5);
   out.total_cpu = eval::quantile(cpu, 0.5);
   out.edges = eval::quantile(se, 0.5);
   out.link = eval::quantile(sl, 0.5);
@@ -206,6 +213,10 @@ int run_bench(const BenchArgs& a) {
     j["max_view_deg"] = a.max_view;
     j["median_ms"] = stages_json(edge);
     j["total_cpu_ms"] = round_to(edge.total_cpu, 4);
+    j["second_pass_frames"] = edge.second_pass_frames;
+    j["second_pass_total_ms"] = std::isfinite(edge.second_pass_total)
+                                    ? nlohmann::json(round_to(edge.second_pass_total, 4))
+                                    : nlohmann::json(nullptr);
     j["ellipse_stages_ms"] = {{"edges", round_to(edge.edges, 4)},   {"link", round_to(edge.link, 4)},
                               {"lines", round_to(edge.lines, 4)},   {"curves", round_to(edge.curves, 4)},
                               {"group", round_to(edge.group, 4)},   {"refine", round_to(edge.refine, 4)}};
@@ -249,6 +260,13 @@ int run_bench(const BenchArgs& a) {
   row("pose", edge.pose, whole.pose, 0);
   row("total", edge.total, whole.total, kPaperTotal);
   row("total (CPU)", edge.total_cpu, whole.total_cpu, 0);
+  auto second = [](const ModeResult& m) {
+    return std::isfinite(m.second_pass_total)
+               ? fmt::format("{:.3f} ({})", m.second_pass_total, m.second_pass_frames)
+               : std::string("- (0)");
+  };
+  fmt::print("{:<14} {:>12} {:>12} {:>10}   (frames where the first pass verified no pad)\n",
+             "total 2nd pass", second(edge), second(whole), "-");
   fmt::print("\n{:<14} {:>12} {:>12}\n", "", "edge points", "whole image");
   fmt::print("{:<14} {:>12} {:>12}\n", "detected", fmt::format("{}/{}", edge.detected, n),
              fmt::format("{}/{}", whole.detected, n));

@@ -859,18 +859,15 @@ void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   }
 }
 
-std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* stats,
-                                             const cv::Mat* point_map) {
-  EllipseStats local;
-  EllipseStats& st = stats ? *stats : local;
-  st = {};
-  std::vector<Ellipse> found;
-  if (gray.empty() || gray.rows < 3 || gray.cols < 3) return found;
+bool EllipseDetector::first_pass(const cv::Mat& gray, EllipseStats& st, const cv::Mat* point_map) {
+  found_.clear();
+  pass_src_.release();
+  pass_map_ = nullptr;
+  if (gray.empty() || gray.rows < 3 || gray.cols < 3) return false;
   // A wrong map is a programmer error; checked in release builds too (reads would go out of
   // bounds).
   CV_Assert(!point_map || (point_map->type() == CV_32FC2 && point_map->size() == gray.size()));
-  const auto t_start = Clock::now();
-  auto t = t_start;
+  auto t = Clock::now();
 
   // Step 1. Edge detection.
   detect_edges(gray, st);
@@ -922,15 +919,17 @@ std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* 
 
   // Steps 5-6. Curve grouping with ElliFit checks, validation of each group's ellipse.
   proposals_.clear();
-  group_and_fit(found, st);
+  group_and_fit(found_, st);
   st.group_ms = ms_since(t);
+  // What step 7 needs of the frame.
+  pass_src_ = gray.channels() == 1 && gray.depth() == CV_8U ? gray : gray8_;
+  pass_map_ = point_map;
+  return true;
+}
 
-  // Step 7. Scale-aware second pass on the small candidates that were rejected.
-  refine_small(gray.channels() == 1 && gray.depth() == CV_8U ? gray : gray8_, point_map, found,
-               st);
-  st.refine_ms = ms_since(t);
-
-  // Step 8. Non-maximum suppression: the best of near-identical ellipses.
+// Step 8. Non-maximum suppression: the best of near-identical ellipses.
+std::vector<Ellipse> EllipseDetector::suppress_duplicates(EllipseStats& st) const {
+  std::vector<Ellipse> found = found_;
   std::sort(found.begin(), found.end(), [](const Ellipse& x, const Ellipse& y) {
     if (x.coverage != y.coverage) return x.coverage > y.coverage;
     return x.support > y.support;
@@ -950,8 +949,53 @@ std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* 
     if (!dup) kept.push_back(e);
   }
   st.ellipses = int(kept.size());
+  return kept;
+}
+
+std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* stats,
+                                             const cv::Mat* point_map) {
+  EllipseStats local;
+  EllipseStats& st = stats ? *stats : local;
+  st = {};
+  const auto t_start = Clock::now();
+  if (!first_pass(gray, st, point_map)) return {};
+  auto t = Clock::now();
+  // Step 7. Scale-aware second pass on the small candidates that were rejected.
+  refine_small(pass_src_, pass_map_, found_, st);
+  pass_src_.release();
+  st.refine_ms = ms_since(t);
+  std::vector<Ellipse> kept = suppress_duplicates(st);
   st.nms_ms = ms_since(t);
   st.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  return kept;
+}
+
+std::vector<Ellipse> EllipseDetector::detect_first_pass(const cv::Mat& gray, EllipseStats* stats,
+                                                        const cv::Mat* point_map) {
+  EllipseStats local;
+  EllipseStats& st = stats ? *stats : local;
+  st = {};
+  const auto t_start = Clock::now();
+  if (!first_pass(gray, st, point_map)) return {};
+  auto t = Clock::now();
+  std::vector<Ellipse> kept = suppress_duplicates(st);
+  st.nms_ms = ms_since(t);
+  st.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
+  return kept;
+}
+
+std::vector<Ellipse> EllipseDetector::detect_second_pass(EllipseStats* stats) {
+  EllipseStats local;
+  EllipseStats& st = stats ? *stats : local;
+  if (pass_src_.empty()) return {};
+  const auto t_start = Clock::now();
+  auto t = t_start;
+  refine_small(pass_src_, pass_map_, found_, st);
+  pass_src_.release();
+  st.refine_ms += ms_since(t);
+  std::vector<Ellipse> kept = suppress_duplicates(st);
+  st.nms_ms += ms_since(t);
+  st.total_ms += std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
   return kept;
 }
 

@@ -253,6 +253,36 @@ TEST(EllipseDetector, SecondPassFindsSmallerThinRings) {
   }
 }
 
+// The two-call form (a cascade's): detect_first_pass gives the first pass alone (no second-pass
+// region run, the small ring not found), detect_second_pass then exactly what detect() gives,
+// and nothing more after that.
+TEST(EllipseDetector, FirstAndSecondPassCallsGiveWhatDetectGives) {
+  const Ellipse g = make_ellipse(160.3, 120.6, 20.0, 20.0 * 0.2588, 0.0);
+  const cv::Mat img = render_oblique_pad(g, 170.0, 187u);
+  const std::vector<Ellipse> both = EllipseDetector().detect(img);
+  ASSERT_NE(find_match(both, g), nullptr);
+  EllipseDetector det;
+  EllipseStats st;
+  const std::vector<Ellipse> first = det.detect_first_pass(img, &st);
+  EXPECT_EQ(find_match(first, g), nullptr);
+  EXPECT_EQ(st.refine_regions, 0);
+  const std::vector<Ellipse> second = det.detect_second_pass(&st);
+  EXPECT_GE(st.refine_regions, 1);
+  ASSERT_EQ(second.size(), both.size());
+  for (size_t i = 0; i < both.size(); ++i) {
+    EXPECT_EQ(second[i].cx, both[i].cx) << i;
+    EXPECT_EQ(second[i].cy, both[i].cy) << i;
+    EXPECT_EQ(second[i].a, both[i].a) << i;
+    EXPECT_EQ(second[i].b, both[i].b) << i;
+    EXPECT_EQ(second[i].theta, both[i].theta) << i;
+  }
+  EXPECT_EQ(st.ellipses, int(both.size()));
+  EXPECT_TRUE(det.detect_second_pass().empty());
+  // A new frame through detect() leaves no second pass pending either.
+  det.detect(img);
+  EXPECT_TRUE(det.detect_second_pass().empty());
+}
+
 // Thin rings at oblique views (issue 2's 5 <= b < 8 px bin): a = 27, b = 7 px, three angles on
 // a dark and a bright background. The view at theta -0.3 on the bright background has no
 // rejected group near the ring; the small contours along it propose its region to the second

@@ -71,10 +71,11 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   if (whole) rectifier_.rectify_image(gray_, rectified_);
   result.timing.rectify_ms = ms_since(t0);
 
-  // Step 2. Ellipses, in rectified pixels.
+  // Step 2. Ellipses, in rectified pixels: the detector's first pass (steps 1-6, 8) here; its
+  // second pass (step 7) below, only if no landpad is verified among these.
   t0 = Clock::now();
-  ellipses_ = whole ? ellipse_detector_.detect(rectified_, &result.ellipse_stats)
-                    : ellipse_detector_.detect(gray_, &result.ellipse_stats, &rectifier_.point_map());
+  ellipses_ = whole ? ellipse_detector_.detect_first_pass(rectified_, &result.ellipse_stats)
+                    : ellipse_detector_.detect_first_pass(gray_, &result.ellipse_stats, &rectifier_.point_map());
   result.timing.ellipses_ms = ms_since(t0);
   result.ellipses = static_cast<int>(ellipses_.size());
 
@@ -111,90 +112,113 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   };
 
   double match_ms = 0, pose_ms = 0;
-  const int n_try = std::min<int>(params_.max_candidates, static_cast<int>(ellipses_.size()));
-  for (int i = 0; i < n_try; ++i) {
-    const Ellipse& el = ellipses_[i];
-    // The ring's other edge (or a duplicate) of a pad already verified from its outer edge: the
-    // same pad, deduplicated below anyway; not matched again.
-    bool known = false;
-    for (const PadDetection& d : result.detections) {
-      const Ellipse& o = d.ellipse_rect;
-      known |= !d.from_inner_edge && std::hypot(el.cx - o.cx, el.cy - o.cy) < std::max(2.0, 0.25 * o.b) &&
-               el.a < 1.1 * o.a && el.a > 0.7 * o.a && el.b < 1.1 * o.b && el.b > 0.7 * o.b;
-    }
-    if (known) continue;
-    // Step 4a. Which edge of the ring is this? Outside the outer edge is the white quiet zone,
-    // outside the inner edge the black ring.
-    auto tp = Clock::now();
-    const double inside = band_mean(el, 0.93), outside = band_mean(el, 1.07);
-    const bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
-    const double radius_used = inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
-    std::vector<CirclePose> solutions = conic_pose(el.conic(), K_rect, radius_used);
-    for (auto& s : solutions) s.radius_m = params_.pad_radius_m;  // the matcher works in units of r
-    pose_ms += ms_since(tp);
-    if (solutions.empty()) continue;
-
-    // Step 4b first: disambiguation (pitch constraint / gravity). A candidate without a plausible
-    // solution within the believable distance is no pad (e.g. a blob on the ceiling, far away):
-    // the matcher is not run on it.
-    tp = Clock::now();
-    std::vector<RankedPose> ranked = rank_poses(solutions, up, params_.disambiguation);
-    pose_ms += ms_since(tp);
-    bool possible = false;
-    for (const RankedPose& r : ranked)
-      possible |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
-    if (!possible) continue;
-
-    // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
-    // counts as evidence: at oblique views both homographies show it).
-    auto tm = Clock::now();
-    const LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
-    match_ms += ms_since(tm);
-    if (!match.is_landpad) continue;
-    auto solution_match = [&](int solution_index) { return match.per_solution[solution_index]; };
-
-    // Near-ties of the disambiguation go to the better match.
-    tp = Clock::now();
-    int chosen = ranked.front().solution_index;
-    if (ranked.size() == 2 && ranked[0].plausible && ranked[1].plausible &&
-        std::abs(ranked[0].tilt_from_up_rad - ranked[1].tilt_from_up_rad) < deg2rad(8.0)) {
-      const SolutionMatch m0 = solution_match(ranked[0].solution_index);
-      const SolutionMatch m1 = solution_match(ranked[1].solution_index);
-      if (m1.evaluated && m1.score > m0.score + 0.05) chosen = ranked[1].solution_index;
-    }
-    PadDetection d;
-    d.ellipse_rect = el;
-    d.from_inner_edge = inner;
-    d.residual = el.residual;
-    const SolutionMatch sm = solution_match(chosen);
-    d.match_score = sm.evaluated ? std::max(sm.score, match.score) : match.score;
-    d.yaw_deg = sm.evaluated ? sm.yaw_deg : match.yaw_deg;
-    d.R_cam_pad = sm.evaluated ? sm.R_cam_pad : match.R_cam_pad;
-    d.center_cam_m = solutions[chosen].p_center_in_cam;
-    d.normal_cam = solutions[chosen].n_in_cam;
-    d.distance_m = d.center_cam_m.norm();
-    if (d.distance_m > params_.max_distance_m) {
+  // The ellipses already matched (the first pass's best): the second pass's list holds them too.
+  std::vector<Ellipse> tried;
+  auto same = [](const Ellipse& x, const Ellipse& y) {
+    return x.cx == y.cx && x.cy == y.cy && x.a == y.a && x.b == y.b && x.theta == y.theta;
+  };
+  // Steps 3-4 on the best max_candidates of ellipses_ not tried yet.
+  auto match_candidates = [&] {
+    const int n_try = std::min<int>(params_.max_candidates, static_cast<int>(ellipses_.size()));
+    for (int i = 0; i < n_try; ++i) {
+      const Ellipse& el = ellipses_[i];
+      if (std::any_of(tried.begin(), tried.end(), [&](const Ellipse& o) { return same(o, el); })) continue;
+      tried.push_back(el);
+      // The ring's other edge (or a duplicate) of a pad already verified from its outer edge: the
+      // same pad, deduplicated below anyway; not matched again.
+      bool known = false;
+      for (const PadDetection& d : result.detections) {
+        const Ellipse& o = d.ellipse_rect;
+        known |= !d.from_inner_edge && std::hypot(el.cx - o.cx, el.cy - o.cy) < std::max(2.0, 0.25 * o.b) &&
+                 el.a < 1.1 * o.a && el.a > 0.7 * o.a && el.b < 1.1 * o.b && el.b > 0.7 * o.b;
+      }
+      if (known) continue;
+      // Step 4a. Which edge of the ring is this? Outside the outer edge is the white quiet zone,
+      // outside the inner edge the black ring.
+      auto tp = Clock::now();
+      const double inside = band_mean(el, 0.93), outside = band_mean(el, 1.07);
+      const bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
+      const double radius_used = inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
+      std::vector<CirclePose> solutions = conic_pose(el.conic(), K_rect, radius_used);
+      for (auto& s : solutions) s.radius_m = params_.pad_radius_m;  // the matcher works in units of r
       pose_ms += ms_since(tp);
-      continue;
+      if (solutions.empty()) continue;
+
+      // Step 4b first: disambiguation (pitch constraint / gravity). A candidate without a plausible
+      // solution within the believable distance is no pad (e.g. a blob on the ceiling, far away):
+      // the matcher is not run on it.
+      tp = Clock::now();
+      std::vector<RankedPose> ranked = rank_poses(solutions, up, params_.disambiguation);
+      pose_ms += ms_since(tp);
+      bool possible = false;
+      for (const RankedPose& r : ranked)
+        possible |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
+      if (!possible) continue;
+
+      // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
+      // counts as evidence: at oblique views both homographies show it).
+      auto tm = Clock::now();
+      const LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
+      match_ms += ms_since(tm);
+      if (!match.is_landpad) continue;
+      auto solution_match = [&](int solution_index) { return match.per_solution[solution_index]; };
+
+      // Near-ties of the disambiguation go to the better match.
+      tp = Clock::now();
+      int chosen = ranked.front().solution_index;
+      if (ranked.size() == 2 && ranked[0].plausible && ranked[1].plausible &&
+          std::abs(ranked[0].tilt_from_up_rad - ranked[1].tilt_from_up_rad) < deg2rad(8.0)) {
+        const SolutionMatch m0 = solution_match(ranked[0].solution_index);
+        const SolutionMatch m1 = solution_match(ranked[1].solution_index);
+        if (m1.evaluated && m1.score > m0.score + 0.05) chosen = ranked[1].solution_index;
+      }
+      PadDetection d;
+      d.ellipse_rect = el;
+      d.from_inner_edge = inner;
+      d.residual = el.residual;
+      const SolutionMatch sm = solution_match(chosen);
+      d.match_score = sm.evaluated ? std::max(sm.score, match.score) : match.score;
+      d.yaw_deg = sm.evaluated ? sm.yaw_deg : match.yaw_deg;
+      d.R_cam_pad = sm.evaluated ? sm.R_cam_pad : match.R_cam_pad;
+      d.center_cam_m = solutions[chosen].p_center_in_cam;
+      d.normal_cam = solutions[chosen].n_in_cam;
+      d.distance_m = d.center_cam_m.norm();
+      if (d.distance_m > params_.max_distance_m) {
+        pose_ms += ms_since(tp);
+        continue;
+      }
+      for (const auto& r : ranked) {
+        PoseCandidate c;
+        c.center_cam_m = r.pose.p_center_in_cam;
+        c.normal_cam = r.pose.n_in_cam;
+        c.tilt_from_up_deg = rad2deg(r.tilt_from_up_rad);
+        c.plausible = r.plausible;
+        const SolutionMatch m = solution_match(r.solution_index);
+        c.match_score = m.evaluated ? m.score : -1.0;
+        c.chosen = r.solution_index == chosen;
+        d.candidates.push_back(c);
+      }
+      if (camera_ == CameraId::kFront) d.travel = travel_distance(d.center_cam_m, attitude, R_body_cam, params_.travel);
+      // The outer circle in the calibration's undistorted image.
+      const Eigen::Matrix3d C_outer_rect =
+          inner ? project_circle(K_rect, d.R_cam_pad, d.center_cam_m, params_.pad_radius_m) : el.conic();
+      if (auto g = ellipse_from_conic(rectifier_.conic_rect_to_calibrated(C_outer_rect))) d.ellipse_px = *g;
+      pose_ms += ms_since(tp);
+      result.detections.push_back(std::move(d));
     }
-    for (const auto& r : ranked) {
-      PoseCandidate c;
-      c.center_cam_m = r.pose.p_center_in_cam;
-      c.normal_cam = r.pose.n_in_cam;
-      c.tilt_from_up_deg = rad2deg(r.tilt_from_up_rad);
-      c.plausible = r.plausible;
-      const SolutionMatch m = solution_match(r.solution_index);
-      c.match_score = m.evaluated ? m.score : -1.0;
-      c.chosen = r.solution_index == chosen;
-      d.candidates.push_back(c);
-    }
-    if (camera_ == CameraId::kFront) d.travel = travel_distance(d.center_cam_m, attitude, R_body_cam, params_.travel);
-    // The outer circle in the calibration's undistorted image.
-    const Eigen::Matrix3d C_outer_rect =
-        inner ? project_circle(K_rect, d.R_cam_pad, d.center_cam_m, params_.pad_radius_m) : el.conic();
-    if (auto g = ellipse_from_conic(rectifier_.conic_rect_to_calibrated(C_outer_rect))) d.ellipse_px = *g;
-    pose_ms += ms_since(tp);
-    result.detections.push_back(std::move(d));
+  };
+  match_candidates();
+  // The cascade: step 7 of the ellipse detector (the scale-aware second pass, which finds small
+  // pads the first pass missed) only on frames where no landpad was verified; its time counts
+  // under ellipses, its matches under match. ellipses_ is then the detector's full list (both
+  // passes, as EllipseDetector::detect gives it), of which the untried best are matched.
+  if (result.detections.empty() && params_.ellipse.refine_upsample >= 2) {
+    t0 = Clock::now();
+    ellipses_ = ellipse_detector_.detect_second_pass(&result.ellipse_stats);
+    result.timing.ellipses_ms += ms_since(t0);
+    result.ellipses = static_cast<int>(ellipses_.size());
+    result.second_pass = true;
+    match_candidates();
   }
 
   // One pad, one detection: both ring edges (and duplicates) give the same centre; keep the

@@ -109,6 +109,28 @@ TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToE
   EXPECT_GE(small_pad_hits(PadDetectorParams{}, &missed), 14) << "of 15; missed:" << missed;
 }
 
+// The cascade: a pad that the ellipse detector's first pass finds and the matcher verifies is
+// reported without the second pass (step 7); a frame without a verified pad runs it, and the
+// small pads that only the second pass finds are still reported (the test above).
+TEST(PadDetectorCascade, SecondPassRunsOnlyWithoutAVerifiedPad) {
+  const CameraInfo cam = small_camera();
+  PadDetector det(cam, CameraId::kFront);
+  DetectContext ctx;
+  ctx.attitude = EulerRpy{};
+  EllipseGeometry truth;
+  const cv::Mat near = render_view(cam, floor_view(1.2, 0.3, 0.0, 20.0), test::design_landpad, 5u, &truth);
+  const DetectResult r = det.detect(near, ctx);
+  ASSERT_FALSE(r.detections.empty());
+  EXPECT_TRUE(eval::ellipse_matches(truth, r.detections.front().ellipse_px));
+  EXPECT_FALSE(r.second_pass);
+  EXPECT_GE(truth.b, 8.0);
+  EXPECT_EQ(r.ellipse_stats.refine_regions, 0);
+  const cv::Mat empty(cam.height, cam.width, CV_8UC1, cv::Scalar(128));
+  const DetectResult e = det.detect(empty, ctx);
+  EXPECT_TRUE(e.detections.empty());
+  EXPECT_TRUE(e.second_pass);
+}
+
 // The same views with the eval's distractors instead of the landpad (a plain ring, a disc,
 // rings with another letter): nothing is reported.
 TEST(PadDetectorSmall, RejectsDistractorsOfTheSameSize) {

@@ -113,6 +113,17 @@ class EllipseDetector {
   std::vector<Ellipse> detect(const cv::Mat& gray, EllipseStats* stats = nullptr,
                               const cv::Mat* point_map = nullptr);
 
+  /// The same in two calls, for a caller that needs step 7 only when the first pass's ellipses
+  /// are not enough (a cascade). detect_first_pass: steps 1-6 and 8, the ellipses of the first
+  /// pass alone. It keeps the frame (gray's pixels by reference counting, point_map by pointer:
+  /// the map must outlive the next call) for detect_second_pass: step 7 on that frame, then
+  /// step 8 over both passes' ellipses, i.e. exactly what detect() returns for the frame. stats,
+  /// if given, should be the first call's: refine_* and the step 8 and total times are added to
+  /// it. Without a first pass (or after a second one) detect_second_pass returns nothing.
+  std::vector<Ellipse> detect_first_pass(const cv::Mat& gray, EllipseStats* stats = nullptr,
+                                         const cv::Mat* point_map = nullptr);
+  std::vector<Ellipse> detect_second_pass(EllipseStats* stats = nullptr);
+
   /// The last frame's edge map (CV_8UC1, 255 on edges), for overlays and debugging.
   cv::Mat edges() const;
   /// The last frame's convex arcs (step 4) in output coordinates, each with its edge polarity
@@ -148,6 +159,10 @@ class EllipseDetector {
   void refine_small(const cv::Mat& src, const cv::Mat* point_map, std::vector<Ellipse>& found,
                     EllipseStats& st);
   bool validate_candidate(std::span<const cv::Point2f> pts, Ellipse* e) const;
+  /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
+  bool first_pass(const cv::Mat& gray, EllipseStats& st, const cv::Mat* point_map);
+  /// Step 8 on found_.
+  std::vector<Ellipse> suppress_duplicates(EllipseStats& st) const;
 
   EllipseParams params_;
   // Per-frame buffers, kept between frames to avoid allocations.
@@ -181,6 +196,11 @@ class EllipseDetector {
   };
   PairFitCache pair_fits_;
   std::vector<Proposal> proposals_;
+  /// The frame's ellipses before step 8, and what step 7 needs of the frame between
+  /// detect_first_pass and detect_second_pass (empty source: no second pass pending).
+  std::vector<Ellipse> found_;
+  cv::Mat pass_src_;
+  const cv::Mat* pass_map_ = nullptr;
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
   cv::Mat roi_up_, roi_map_;

@@ -87,6 +87,8 @@ struct DetectResult {
   std::vector<PadDetection> detections;  ///< verified landpads, best first
   DetectTiming timing;
   int ellipses = 0;                      ///< ellipses found before matching
+  /// The ellipse detector's second pass (step 7) ran: the first pass gave no verified landpad.
+  bool second_pass = false;
   EllipseStats ellipse_stats;
 };
 
