@@ -793,7 +793,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       try_fit(std::span<const int>(&cd.contour, 1), cd.box, 3 * p.max_residual, false);
     for (const Cluster& cl : clusters) try_fit(cl.members, cl.box, 1.0, true);
   }
-  if (proposals_.empty()) return;
+  if (proposals_.empty() && blob_regions_ == 0) return;
   if (!fine_) fine_ = std::make_unique<EllipseDetector>(second_pass_params(params_, k));
   std::sort(proposals_.begin(), proposals_.end(), [](const Proposal& x, const Proposal& y) {
     return x.e.coverage * x.e.support > y.e.coverage * y.e.support;
@@ -828,6 +828,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     if (covered) continue;
     regions.push_back(r);
   }
+  if (blob_regions_ > 0) propose_pad_blobs(src, blob_regions_, regions);
   for (const cv::Rect& r : regions) {
     upsample_region(src, r, k, point_map, roi_up_, roi_map_);
     EllipseStats fst;
@@ -835,6 +836,65 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     ++st.refine_regions;
     st.refine_found += int(more.size());
     found.insert(found.end(), more.begin(), more.end());
+  }
+}
+
+// Pad-keyed proposals for step 7 (a landpad cascade's second pass): the ring of a marker seen at
+// a grazing angle (b of 5-8 px, a of 3-7 b) has, left and right of its centre, a dark band (the
+// ring, 0.84-1.0 a) flanked outside by the white quiet zone (1.0-1.25 r is always inside the
+// square). Box sums on an integral image score every position and scale (axis-aligned boxes:
+// the forward camera's view of the floor); the best positions whose flanks are brighter than
+// the ring bands on both sides propose the ring's region.
+void EllipseDetector::propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions) {
+  if (src.cols < 32 || src.rows < 16) return;
+  cv::integral(src, integral_, CV_32S);
+  const cv::Mat& I = integral_;
+  auto sum = [&](int x0, int y0, int x1, int y1) {  // [x0, x1) x [y0, y1), inside the image
+    return I.at<int>(y1, x1) - I.at<int>(y0, x1) - I.at<int>(y1, x0) + I.at<int>(y0, x0);
+  };
+  struct Hit {
+    float score;
+    cv::Rect r;
+  };
+  thread_local std::vector<Hit> hits;
+  hits.clear();
+  constexpr float kMinContrast = 25.0f;  // grey levels between the flanks and the ring bands
+  for (const double b : {5.5, 7.0}) {
+    for (const double ratio : {3.5, 5.5}) {
+      const double a = ratio * b;
+      const int hh = std::max(1, int(std::lround(0.45 * b)));      // half height of the bands
+      const int r0 = int(std::lround(0.84 * a)), r1 = int(std::lround(1.0 * a));
+      const int w1 = int(std::lround(1.22 * a));
+      const int ring_w = std::max(1, r1 - r0), white_w = std::max(1, w1 - r1);
+      const float ring_area = float(ring_w * 2 * hh), white_area = float(white_w * 2 * hh);
+      const int step_x = std::max(2, int(a / 8));
+      for (int cy = hh + 1; cy + hh + 1 < src.rows; cy += 2) {
+        for (int cx = w1 + 1; cx + w1 + 1 < src.cols; cx += step_x) {
+          const int y0 = cy - hh, y1 = cy + hh;
+          const float lw = float(sum(cx - w1, y0, cx - r1, y1)) / white_area;
+          const float lr = float(sum(cx - r1, y0, cx - r0, y1)) / ring_area;
+          const float rr = float(sum(cx + r0, y0, cx + r1, y1)) / ring_area;
+          const float rw = float(sum(cx + r1, y0, cx + w1, y1)) / white_area;
+          const float score = std::min(lw - lr, rw - rr);
+          if (score < kMinContrast) continue;
+          const int mx = int(std::ceil(0.3 * a)) + 4, my = int(std::ceil(0.6 * b)) + 4;
+          hits.push_back({score, cv::Rect(cx - r1 - mx, cy - int(std::ceil(b)) - my,
+                                          2 * (r1 + mx) + 1, 2 * (int(std::ceil(b)) + my) + 1)});
+        }
+      }
+    }
+  }
+  std::sort(hits.begin(), hits.end(), [](const Hit& x, const Hit& y) { return x.score > y.score; });
+  const cv::Rect image(0, 0, src.cols, src.rows);
+  int added = 0;
+  for (const Hit& h : hits) {
+    if (added >= n) break;
+    const cv::Rect r = h.r & image;
+    bool covered = false;
+    for (const cv::Rect& q : regions) covered |= (r & q).area() > 0.3 * std::min(r.area(), q.area());
+    if (covered) continue;
+    regions.push_back(r);
+    ++added;
   }
 }
 
@@ -984,13 +1044,15 @@ std::vector<Ellipse> EllipseDetector::detect_first_pass(const cv::Mat& gray, Ell
   return kept;
 }
 
-std::vector<Ellipse> EllipseDetector::detect_second_pass(EllipseStats* stats) {
+std::vector<Ellipse> EllipseDetector::detect_second_pass(EllipseStats* stats, int blob_regions) {
   EllipseStats local;
   EllipseStats& st = stats ? *stats : local;
   if (pass_src_.empty()) return {};
   const auto t_start = Clock::now();
   auto t = t_start;
+  blob_regions_ = std::max(0, blob_regions);
   refine_small(pass_src_, pass_map_, found_, st);
+  blob_regions_ = 0;
   pass_src_.release();
   st.refine_ms += ms_since(t);
   std::vector<Ellipse> kept = suppress_duplicates(st);

@@ -12,6 +12,13 @@ namespace alight {
 
 namespace {
 
+// The cascade's second pass also runs on up to this many pad-keyed regions (the ring's flanks
+// against the white square: EllipseDetector::detect_second_pass). eval detect --n 1500, 5-8 px
+// recall (view <= 80 deg) seed 1 68.6 -> 72.9 %, seed 2 65.0 -> 70.1 %, false 0; 8 regions
+// found no more than 4 (--n 600). bench detect: frames where the first pass verified no pad
+// 4.06 -> 5.65 ms median (load ~9), all frames unchanged.
+constexpr int kPadBlobRegions = 4;
+
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -214,7 +221,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   // passes, as EllipseDetector::detect gives it), of which the untried best are matched.
   if (result.detections.empty() && params_.ellipse.refine_upsample >= 2) {
     t0 = Clock::now();
-    ellipses_ = ellipse_detector_.detect_second_pass(&result.ellipse_stats);
+    ellipses_ = ellipse_detector_.detect_second_pass(&result.ellipse_stats, kPadBlobRegions);
     result.timing.ellipses_ms += ms_since(t0);
     result.ellipses = static_cast<int>(ellipses_.size());
     result.second_pass = true;

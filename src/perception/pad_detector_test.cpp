@@ -89,21 +89,27 @@ int small_pad_hits(const PadDetectorParams& params, std::string* missed) {
 
 // The small bin of issue 2 (5 <= b < 8 px), end to end: most of these pads are found and
 // verified. (Here the single pass already finds 7 of them: the ellipse detector's own test
-// FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals.)
+// FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals; the cascade's
+// pad-keyed regions bring the 8 of the contour proposals to 11.)
 TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
   PadDetectorParams single;
   single.ellipse.refine_upsample = 0;
   const int without = small_pad_hits(single, nullptr);
   std::string missed;
   const int with = small_pad_hits(PadDetectorParams{}, &missed);
-  EXPECT_GE(with, 8) << "of 15; missed:" << missed;
+  EXPECT_GE(with, 11) << "of 15; missed:" << missed;
   EXPECT_GE(with, without) << "the second pass lost pads";
 }
 
-// KNOWN FAILURE, disabled: issue 2's target, recall >= 0.9 in the small bin (8 of 15 today;
-// `alight eval detect --n 1500` 5-8 px recall 0.69 / 0.64 on seeds 1 / 2; `--diagnose-small`
-// shows about half the misses lack a second-pass region and half are not found even in the true
-// region, most of those motion-blurred by > 3 px). Run with --gtest_also_run_disabled_tests.
+// KNOWN FAILURE, disabled: issue 2's target, recall >= 0.9 in the small bin (11 of 15 today;
+// `alight eval detect --n 1500` 5-8 px recall 0.73 / 0.70 on seeds 1 / 2 with the cascade's
+// pad-keyed regions, 0.69 / 0.65 without). Seed 1 without them, 5-8 px and view <= 80 deg: 128
+// hits, 46 without the ring's ellipse, 13 rejected by the matcher (NCC 0.27-0.51; accepting
+// >= 0.5 for b < 8 px gains 2 and gives 0.8 % false frames). `--diagnose-small`, all views: the
+// second pass on the true region finds 17 (2x) / 8 (3x) of 60 misses without an ellipse; most of
+// the rest are motion-blurred by > 3 px, and the second pass's Canny floor divided by k, a lower
+// noise factor or low ratio, blur sigma 1.4-2 and 3x upsampling found no more (eval detect
+// --n 600). Run with --gtest_also_run_disabled_tests.
 TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
   std::string missed;
   EXPECT_GE(small_pad_hits(PadDetectorParams{}, &missed), 14) << "of 15; missed:" << missed;

@@ -122,7 +122,10 @@ class EllipseDetector {
   /// it. Without a first pass (or after a second one) detect_second_pass returns nothing.
   std::vector<Ellipse> detect_first_pass(const cv::Mat& gray, EllipseStats* stats = nullptr,
                                          const cv::Mat* point_map = nullptr);
-  std::vector<Ellipse> detect_second_pass(EllipseStats* stats = nullptr);
+  /// blob_regions: up to this many more second-pass regions from pad-keyed proposals (a dark
+  /// ring's flanks against the white square around it, at the scale of b = 5-8 px), for a
+  /// landpad cascade; 0 = the regions of detect() alone.
+  std::vector<Ellipse> detect_second_pass(EllipseStats* stats = nullptr, int blob_regions = 0);
 
   /// The last frame's edge map (CV_8UC1, 255 on edges), for overlays and debugging.
   cv::Mat edges() const;
@@ -159,6 +162,8 @@ class EllipseDetector {
   void refine_small(const cv::Mat& src, const cv::Mat* point_map, std::vector<Ellipse>& found,
                     EllipseStats& st);
   bool validate_candidate(std::span<const cv::Point2f> pts, Ellipse* e) const;
+  /// Up to n regions (input pixels) from pad-keyed proposals, not covered by regions.
+  void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
   bool first_pass(const cv::Mat& gray, EllipseStats& st, const cv::Mat* point_map);
   /// Step 8 on found_.
@@ -200,6 +205,8 @@ class EllipseDetector {
   /// detect_first_pass and detect_second_pass (empty source: no second pass pending).
   std::vector<Ellipse> found_;
   cv::Mat pass_src_;
+  int blob_regions_ = 0;  ///< for this second pass (detect_second_pass)
+  cv::Mat integral_;      ///< propose_pad_blobs' integral image
   const cv::Mat* pass_map_ = nullptr;
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;

@@ -2,7 +2,10 @@
 // The whole landpad pipeline of the paper (section 4.1-4.2) on one camera frame:
 //   1. rectify   lens undistortion + aspect ratio (only the edge points, through the rectifier's
 //                table, or the whole image with precomputed maps: PadDetectorParams::rectify_mode)
-//   2. ellipses  edge-grouping ellipse detection (ellipse/detector.h)
+//   2. ellipses  edge-grouping ellipse detection (ellipse/detector.h), as a cascade: the first
+//                pass's ellipses go through steps 3-4 first; the second pass (the detector's
+//                step 7, small ellipses in upsampled regions) runs, and its ellipses are
+//                matched, only when none of those is a verified landpad
 //   3. match     the H verified and the yaw measured (landpad/matcher.h)
 //   4. pose      the circle pose from the conic, disambiguated (pose/), and the travel distance
 //                d_t of eq. (18) for the forward camera.
@@ -113,7 +116,8 @@ class PadDetector {
   const Rectifier& rectifier() const { return rectifier_; }
   CameraId camera_id() const { return camera_; }
   const PadDetectorParams& params() const { return params_; }
-  /// The ellipses of the last frame (rectified pixels), for overlays.
+  /// The ellipses of the last frame (rectified pixels), for overlays: both passes' if the second
+  /// pass ran (DetectResult::second_pass), else the first pass's.
   const std::vector<Ellipse>& last_ellipses() const { return ellipses_; }
 
  private:
