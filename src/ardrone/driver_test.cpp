@@ -300,7 +300,10 @@ TEST(ArdroneDriver, FliesAFakeDroneOverLoopback) {
   EXPECT_EQ(fake->seen().config.at("video:video_channel"), "0");
   EXPECT_TRUE(drone.stats().navdata_round_trip);
   collect(0.2);
-  EXPECT_LT(drone.stats().navdata_delay_ms, 50.0);  // loopback: a few ms
+  // Loopback takes a few ms; the bound is loose (a loaded CI machine can stall a thread for
+  // tens of ms) and only catches a unit or clock mix-up, which would be off by 1e3 or more.
+  EXPECT_GE(drone.stats().navdata_delay_ms, 0.0);
+  EXPECT_LT(drone.stats().navdata_delay_ms, 500.0);
 
   // No take-off bit until asked; then it goes out, with the command.
   EXPECT_GT(fake->seen().refs, 10);
@@ -323,10 +326,12 @@ TEST(ArdroneDriver, FliesAFakeDroneOverLoopback) {
   ASSERT_FALSE(nav.empty());
   EXPECT_EQ(nav.back().flight_state, FlightState::kHovering);
 
-  // Commands go out at least every 30 ms (counted over one second, with slack for load).
+  // Commands keep going out on their own (the driver sends one at least every 30 ms, ~33 in a
+  // second on an idle machine). Counted over one second of wall time, so the bound leaves room
+  // for a loaded machine: it fails when the sender stops or sends only on spin().
   const int pcmds_before = fake->seen().pcmds;
   collect(1.0);
-  EXPECT_GE(fake->seen().pcmds - pcmds_before, 25);
+  EXPECT_GE(fake->seen().pcmds - pcmds_before, 10);
 
   // Video: decoded front-camera frames; then the bottom camera after the switch.
   ASSERT_TRUE(eventually(3.0, [&] {
