@@ -14,6 +14,7 @@ const char* to_string(MissionState s) {
     case MissionState::kSearch: return "search";
     case MissionState::kConfirmFront: return "confirm_front";
     case MissionState::kTurnToPad: return "turn_to_pad";
+    case MissionState::kInitMap: return "init_map";
     case MissionState::kApproach: return "approach";
     case MissionState::kSwitchToBottom: return "switch_to_bottom";
     case MissionState::kAcquireBottom: return "acquire_bottom";
@@ -38,6 +39,9 @@ std::string MissionParams::validate() const {
   if (recover_search_rings < 1 || recover_search_rings > 4) return "recover_search_rings must be in [1, 4]";
   if (!(scan_forward_m >= 0 && scan_forward_m <= 5.0)) return "scan_forward_m must be in [0, 5] m";
   if (scan_forward_m > 0 && !(scan_forward_step_m >= 0.1)) return "scan_forward_step_m must be at least 0.1 m";
+  if (!(map_init_sway_m >= 0 && map_init_sway_m <= 1.0)) return "map_init_sway_m must be in [0, 1] m";
+  if (map_init_sway_m > 0 && !(map_init_speed_mps > 0.02 && map_init_speed_mps <= 0.5))
+    return "map_init_speed_mps must be in (0.02, 0.5] m/s";
   if (!(scan_forward_altitude_m > 0.2 && scan_forward_altitude_m < 3.0)) return "scan_forward_altitude_m must be in (0.2, 3) m";
   return control.validate();
 }
@@ -96,6 +100,14 @@ DroneCommand Mission::fly(const MissionInputs& in, double dt) {
   s.yaw_rad = in.estimate.attitude_rad.yaw;
   s.yaw_rate_radps = in.estimate.yaw_rate_radps;
   return pid_.update(s, setpoint_, dt);
+}
+
+void Mission::start_approach(const EkfEstimate& e, TimeNs t) {
+  const Setpoint target = over_pad(e, params_.approach_altitude_m);
+  setpoint_ = target;
+  go(MissionState::kApproach, t,
+     fmt::format("facing the pad; flying {:.2f} m to the target, climbing to {:.1f} m",
+                 (target.p_world_m - e.p_world_m).head<2>().norm(), params_.approach_altitude_m));
 }
 
 MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
@@ -301,13 +313,44 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       if (rel.head<2>().norm() > 0.3) setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
       const double err = std::abs(rad2deg(wrap_angle(setpoint_.yaw_rad - e.attitude_rad.yaw)));
       if (held(err < params_.face_tolerance_deg, 0.4)) {
-        const Setpoint target = over_pad(e, params_.approach_altitude_m);
-        setpoint_ = target;
-        go(MissionState::kApproach, t,
-           fmt::format("facing the pad; flying {:.2f} m to the target, climbing to {:.1f} m",
-                       (target.p_world_m - e.p_world_m).head<2>().norm(), params_.approach_altitude_m));
+        if (in.slam_map_needed && params_.map_init_sway_m > 0) {
+          map_init_origin_ = setpoint_.p_world_m = e.p_world_m;
+          map_init_left_ = heading_vector(setpoint_.yaw_rad + 0.5 * kPi);
+          map_init_out_m_ = 0.0;
+          map_init_returning_ = false;
+          go(MissionState::kInitMap, t,
+             fmt::format("facing the pad; the SLAM has no map: swaying {:.2f} m sideways and back first",
+                         params_.map_init_sway_m));
+        } else {
+          start_approach(e, t);
+        }
       } else if (in_state_s(t) > 8.0) {
         abort(t, "could not turn to face the pad");
+      }
+      break;
+    }
+    case MissionState::kInitMap: {
+      // Out to the left of the pad's bearing and back, facing the pad; the set-point moves at
+      // map_init_speed and the drone must reach each end before the next leg.
+      const Eigen::Vector3d rel = e.pad_rel_world();
+      if (rel.head<2>().norm() > 0.3) setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
+      const double target = map_init_returning_ ? 0.0 : params_.map_init_sway_m;
+      const double step = params_.map_init_speed_mps * dt;
+      map_init_out_m_ += std::clamp(target - map_init_out_m_, -step, step);
+      setpoint_.p_world_m = map_init_origin_;
+      setpoint_.p_world_m.head<2>() += map_init_out_m_ * map_init_left_;
+      // (The position controller lags a moving set-point by ~0.1 m: a leg ends near its end, and
+      // the approach takes over from wherever the return leg ends.)
+      const bool at_end = std::abs(map_init_out_m_ - target) < 1e-9 &&
+                          (e.p_world_m.head<2>() - setpoint_.p_world_m.head<2>()).norm() < (map_init_returning_ ? 0.15 : 0.1);
+      if (!pad_trusted) {
+        abort(t, "the pad's estimated position is not trustworthy");
+      } else if (at_end && map_init_returning_) {
+        start_approach(e, t);
+      } else if (at_end) {
+        map_init_returning_ = true;
+      } else if (in_state_s(t) > params_.map_init_timeout_s) {
+        start_approach(e, t);  // the sway is an aid, not a condition: fly on without it
       }
       break;
     }

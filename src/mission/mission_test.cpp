@@ -165,6 +165,48 @@ TEST(Mission, SearchTurnsInPlaceWhenThePadIsNotInView) {
   EXPECT_GT(std::abs(out.command.yaw), 0.05);
 }
 
+// GIVEN a SLAM without a map WHEN the mission faces the pad THEN it sways sideways (to the left
+// of the pad's bearing, facing the pad) by map_init_sway_m and back before the approach; with a
+// map it flies straight on.
+TEST(Mission, SwaysSidewaysForTheSlamMapBeforeTheApproach) {
+  MissionParams params;
+  params.map_init_sway_m = 0.35;
+  for (const bool needed : {true, false}) {
+    Harness h(params);
+    h.follow_altitude = true;  // a perfect drone: the estimate follows the set-point
+    h.in.slam_map_needed = needed;
+    h.step();
+    h.pad_ahead();
+    for (int i = 0; i < 7; ++i) {
+      h.in.sightings.push_back(h.front_sighting());
+      h.step();
+    }
+    ASSERT_EQ(h.mission.state(), MissionState::kTurnToPad);
+    h.step(20);
+    if (!needed) {
+      EXPECT_EQ(h.mission.state(), MissionState::kApproach);
+      continue;
+    }
+    ASSERT_EQ(h.mission.state(), MissionState::kInitMap);
+    double max_left = 0.0, min_x = 1e9, max_x = -1e9;
+    for (int i = 0; i < 1000 && h.mission.state() == MissionState::kInitMap; ++i) {
+      h.step();
+      if (h.mission.state() != MissionState::kInitMap) break;
+      max_left = std::max(max_left, h.mission.setpoint().p_world_m.y());
+      min_x = std::min(min_x, h.mission.setpoint().p_world_m.x());
+      max_x = std::max(max_x, h.mission.setpoint().p_world_m.x());
+      // Facing the pad all along (while swaying, the pad's bearing turns).
+      const Eigen::Vector2d rel = h.in.estimate.pad_world_m.head<2>() - h.mission.setpoint().p_world_m.head<2>();
+      EXPECT_NEAR(h.mission.setpoint().yaw_rad, std::atan2(rel.y(), rel.x()), 0.01);  // (one cycle behind)
+    }
+    ASSERT_EQ(h.mission.state(), MissionState::kApproach);
+    EXPECT_NEAR(max_left, params.map_init_sway_m, 1e-6);  // out to the left (+y) ...
+    EXPECT_LT(std::abs(min_x), 1e-9);  // ... square to the pad's bearing (+x)
+    EXPECT_LT(std::abs(max_x), 1e-9);
+    EXPECT_NEAR(h.mission.setpoint().p_world_m.x(), 1.2 + 0.057, 1e-6);  // then the approach
+  }
+}
+
 // Drives the mission from the approach to the ground.
 TEST(Mission, ApproachSwitchCentreDescendLand) {
   Harness h;

@@ -101,6 +101,9 @@ void PerceptionPipeline::worker() {
     DetectContext ctx;
     ctx.attitude = w.job->attitude_at_capture;
     r.detect = det.detect(f.image, ctx);
+    // The SLAM's scale from the pad's metric size (same frame: no synchronisation error).
+    if (r.slam && !r.detect.detections.empty())
+      slam_->add_landpad_observation(f.t_capture_ns, r.detect.detections.front().center_cam_m);
     r.processing_ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     r.frame = std::move(w.job->frame);
     if (on_result) on_result(r, det);

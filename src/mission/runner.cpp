@@ -19,6 +19,7 @@ MissionRunner::MissionRunner(Drone& drone, const CameraInfo& front, const Camera
       mission_(params_.mission),
       front_(front, CameraId::kFront, params_.detector),
       bottom_(bottom, CameraId::kBottom, params_.detector) {
+
   if (params_.use_slam)
     slam_ = std::make_unique<slam::MonocularSlam>(front, ardrone_mount(CameraId::kFront, params_.mission.mount),
                                                   params_.slam);
@@ -41,6 +42,12 @@ namespace {
 // Prior std of the relative error of a new map's scale (its first estimate comes from the
 // navdata baseline of the initialisation or a few navdata pairs).
 constexpr double kSlamScalePriorStd = 0.3;
+// The SLAM's scale counts as measured against the landpad with this many landpad pairs among its
+// inliers and a relative std below kLandpadScaleMaxRelStd; its std is never taken below
+// kLandpadScaleMinRelStd (the pad's radius is known to ~0.5 %, the conic pose's depth to ~0.5 %).
+constexpr int kMinLandpadPairs = 3;
+constexpr double kLandpadScaleMaxRelStd = 0.03;
+constexpr double kLandpadScaleMinRelStd = 0.007;
 }  // namespace
 
 void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
@@ -48,6 +55,7 @@ void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
   out.slam_max_ms = std::max(out.slam_max_ms, so.tracking_ms);
   if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
   const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
+  slam_tracking_ = tracking;
   if (!tracking) return;  // lost: the filter runs on navdata alone
   if (params_.slam_as_displacement) {
     if (!so.displacement_anchor) return;  // between two anchors: nothing to fuse
@@ -58,13 +66,25 @@ void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
     // restarted with a wide prior for every new map) from the pad sightings, the sonar and the
     // flow, instead of taking the SLAM's navdata-based estimate as metric.
     const bool new_map = so.map_id != slam_map_id_;
+    double new_scale_std = 0.0;
     if (new_map) {
       slam_map_id_ = so.map_id;
       slam_ref_scale_ = so.scale_m_per_unit;
+      slam_ref_landpad_pairs_ = 0;
+      new_scale_std = kSlamScalePriorStd;
+    }
+    // A scale measured against the pad (pairs of SLAM and conic-pose displacements of the same
+    // frames) is far better than what the filter learns from the flow: restart the filter's scale
+    // error on it, with its std, each time a new landpad pair came in.
+    if (so.scale_landpad_pairs >= kMinLandpadPairs && so.scale_landpad_pairs > slam_ref_landpad_pairs_ &&
+        so.scale_rel_std < kLandpadScaleMaxRelStd) {
+      slam_ref_scale_ = so.scale_m_per_unit;
+      slam_ref_landpad_pairs_ = so.scale_landpad_pairs;
+      new_scale_std = std::max(so.scale_rel_std, kLandpadScaleMinRelStd);
     }
     const double to_ref = slam_ref_scale_ / so.scale_m_per_unit;
     ekf_.add_visual_displacement(so.t_capture_ns, so.displacement_from_ns, to_ref * so.displacement_odom_m,
-                                 to_ref * so.displacement_std_m, new_map ? kSlamScalePriorStd : 0.0);
+                                 to_ref * so.displacement_std_m, new_scale_std);
   } else {
     if (!so.metric) return;  // no scale yet
     ekf_.add_visual_position(so.t_capture_ns, so.T_odom_body.translation(), so.position_std_m);
@@ -193,6 +213,7 @@ RunOutcome MissionRunner::run() {
     mi.sightings = sightings;
     mi.link_lost = link_lost;
     mi.battery_percent = battery;
+    mi.slam_map_needed = slam_ && !slam_tracking_;
     const MissionOutput mo = mission_.step(mi, now);
     lap(prof.mission_ms);
 

@@ -11,6 +11,7 @@ namespace alight::slam {
 std::string ScaleParams::validate() const {
   if (!(sigma_visual > 0) || !(sigma_metric > 0)) return "scale: sigmas must be positive";
   if (!(horizontal_weight >= 0 && horizontal_weight <= 1)) return "scale: horizontal_weight must be in [0, 1]";
+  if (!(landpad_weight >= 0 && landpad_weight <= 100)) return "scale: landpad_weight must be in [0, 100]";
   if (!(window_s > 0)) return "scale: window_s must be positive";
   if (!(outlier_k > 0)) return "scale: outlier_k must be positive";
   if (min_pairs < 1 || max_pairs < min_pairs) return "scale: need 1 <= min_pairs <= max_pairs";
@@ -22,6 +23,7 @@ std::string ScaleParams::validate() const {
 namespace {
 
 Eigen::Vector3d weights(const ScalePair& p, const ScaleParams& params) {
+  if (p.from_landpad) return Eigen::Vector3d::Constant(params.landpad_weight);
   return {params.horizontal_weight, params.horizontal_weight, p.vertical_valid ? 1.0 : 0.0};
 }
 
@@ -55,7 +57,7 @@ void ScaleEstimator::clear() {
   valid_ = false;
   scale_ = 1.0;
   rel_std_ = 1.0;
-  inliers_ = 0;
+  inliers_ = landpad_inliers_ = 0;
 }
 
 double ScaleEstimator::closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
@@ -110,7 +112,13 @@ bool ScaleEstimator::add(const ScalePair& pair) {
 
 void ScaleEstimator::estimate() {
   const std::size_t n = pairs_.size();
-  if (static_cast<int>(n) < params_.min_pairs) {
+  // With enough landpad pairs every axis has a metric reference that is not the flow: the flow's
+  // horizontal components are left out then (its per-flight scale error is systematic: more
+  // pairs do not average it out, they only pull the scale toward it).
+  ScaleParams q = params_;
+  const auto landpad_pairs = std::count_if(pairs_.begin(), pairs_.end(), [](const ScalePair& p) { return p.from_landpad; });
+  if (params_.landpad_min_pairs > 0 && landpad_pairs >= params_.landpad_min_pairs) q.horizontal_weight = 0.0;
+  if (static_cast<int>(n) < q.min_pairs) {
     valid_ = false;
     return;
   }
@@ -119,27 +127,27 @@ void ScaleEstimator::estimate() {
   // (p.m / p.p, axis-weighted).
   std::vector<std::pair<double, double>> ratios;
   for (std::size_t i = 0; i < n; ++i) {
-    const Eigen::Vector3d w = weights(pairs_[i], params_);
+    const Eigen::Vector3d w = weights(pairs_[i], q);
     const double pp = pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
     if (pp > 1e-12) ratios.emplace_back(pairs_[i].visual.cwiseProduct(pairs_[i].metric).dot(w) / pp, rw[i]);
   }
   std::vector<bool> use(n, false);
   double lambda = weighted_median(ratios);
-  if (!std::isfinite(lambda) || lambda <= 0) lambda = closed_form(pairs_, std::vector<bool>(n, true), rw, params_);
+  if (!std::isfinite(lambda) || lambda <= 0) lambda = closed_form(pairs_, std::vector<bool>(n, true), rw, q);
   if (!std::isfinite(lambda) || lambda <= 0) {
     valid_ = false;
     return;
   }
-  for (int round = 0; round < params_.rounds; ++round) {
+  for (int round = 0; round < q.rounds; ++round) {
     std::vector<std::pair<double, double>> res(n);
-    for (std::size_t i = 0; i < n; ++i) res[i] = {weighted_residual(pairs_[i], lambda, params_), rw[i]};
+    for (std::size_t i = 0; i < n; ++i) res[i] = {weighted_residual(pairs_[i], lambda, q), rw[i]};
     // Robust spread of the residuals (1.4826 MAD about zero: residuals are >= 0), recency-weighted.
     const double sigma = 1.4826 * weighted_median(res);
-    const double limit = std::max(params_.outlier_k * sigma, params_.residual_floor_m);
+    const double limit = std::max(q.outlier_k * sigma, q.residual_floor_m);
     std::vector<bool> next(n);
     for (std::size_t i = 0; i < n; ++i) next[i] = res[i].first <= limit;
-    if (std::count(next.begin(), next.end(), true) < params_.min_pairs) break;
-    const double l = closed_form(pairs_, next, rw, params_);
+    if (std::count(next.begin(), next.end(), true) < q.min_pairs) break;
+    const double l = closed_form(pairs_, next, rw, q);
     if (!std::isfinite(l) || l <= 0) break;
     const bool same = next == use;
     use = next;
@@ -149,12 +157,13 @@ void ScaleEstimator::estimate() {
   // Relative std: residual spread of the inliers over the information sum |p|^2 (axis- and
   // recency-weighted; the spread with the effective number of pairs (sum r)^2 / sum r^2).
   double info = 0, r2 = 0, sw = 0, sw2 = 0;
-  int k = 0;
+  int k = 0, k_landpad = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!use[i]) continue;
-    const Eigen::Vector3d w = weights(pairs_[i], params_);
+    k_landpad += pairs_[i].from_landpad ? 1 : 0;
+    const Eigen::Vector3d w = weights(pairs_[i], q);
     info += rw[i] * pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
-    const double r = weighted_residual(pairs_[i], lambda, params_);
+    const double r = weighted_residual(pairs_[i], lambda, q);
     r2 += rw[i] * r * r;
     sw += rw[i];
     sw2 += rw[i] * rw[i];
@@ -162,10 +171,11 @@ void ScaleEstimator::estimate() {
   }
   const double n_eff = sw2 > 0 ? sw * sw / sw2 : 0.0;
   const double var_r = n_eff > 1.0 ? r2 / sw * n_eff / (n_eff - 1.0) : r2 / std::max(sw, 1e-12);
-  const double sigma_r = std::max(std::sqrt(var_r), params_.sigma_metric);
+  const double sigma_r = std::max(std::sqrt(var_r), q.sigma_metric);
   scale_ = lambda;
   rel_std_ = info > 0 ? sigma_r / std::sqrt(info) / lambda : 1.0;
   inliers_ = k;
+  landpad_inliers_ = k_landpad;
   valid_ = true;
 }
 

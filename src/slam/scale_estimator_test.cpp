@@ -73,6 +73,39 @@ TEST(ScaleEstimator, HorizontalFlowScaleErrorIsDownWeighted) {
   EXPECT_GT(naive.scale() / lambda - 1.0, 0.012);  // pulled toward the flow's +3 %
 }
 
+// GIVEN navdata pairs whose flow-based horizontal side reads 6 % long and a few landpad pairs
+// (every axis a few mm) WHEN estimating THEN the landpad pairs set the scale; without them the
+// flow's error shows (the test can fail).
+TEST(ScaleEstimator, LandpadPairsOutweighTheFlow) {
+  const double lambda = 0.22;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> n01(0, 1);
+  ScaleEstimator navdata_only, with_landpad;
+  for (int i = 0; i < 60; ++i) {
+    ScalePair p;
+    const Eigen::Vector3d true_m(0.25 * n01(rng), 0.25 * n01(rng), 0.02 * n01(rng));  // little climbing
+    p.visual = true_m / lambda;
+    p.metric = true_m;
+    p.metric.head<2>() *= 1.06;
+    p.metric.z() += 0.006 * n01(rng);
+    navdata_only.add(p);
+    with_landpad.add(p);
+  }
+  for (int i = 0; i < 8; ++i) {
+    ScalePair p;
+    const Eigen::Vector3d true_m(0.08 * n01(rng), 0.02 * n01(rng), 0.15 * n01(rng));  // camera axes
+    p.visual = true_m / lambda;
+    p.metric = true_m + 0.003 * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+    p.from_landpad = true;
+    with_landpad.add(p);
+  }
+  ASSERT_TRUE(navdata_only.valid() && with_landpad.valid());
+  EXPECT_GT(navdata_only.scale() / lambda - 1.0, 0.03);
+  EXPECT_NEAR(with_landpad.scale() / lambda, 1.0, 0.015);
+  EXPECT_EQ(with_landpad.landpad_inliers(), 8);
+  EXPECT_EQ(navdata_only.landpad_inliers(), 0);
+}
+
 TEST(ScaleEstimator, PairsAcrossASonarJumpLeaveTheVerticalOut) {
   const double lambda = 1.3;
   ScaleEstimator est;

@@ -221,6 +221,14 @@ struct MonocularSlam::Impl {
     int map_id = 0;
   };
   std::optional<DisplacementAnchor> disp_anchor;
+  /// The last frame tracked well (landpad observations refer to it) and the landpad anchor.
+  struct LandpadFrame {
+    KfRelativePose pose;
+    TimeNs t_ns = 0;
+    int map_id = 0;
+    Eigen::Vector3d p_pad_in_cam = Eigen::Vector3d::Zero();  ///< metres, camera axes
+  };
+  std::optional<LandpadFrame> last_good_frame, landpad_anchor;
   bool integrating = false;  ///< the output integrates displacements (the scale was metric)
   std::deque<std::pair<TimeNs, Eigen::Vector3d>> recent_output;  ///< integrated outputs of the last second
 
@@ -950,6 +958,7 @@ struct MonocularSlam::Impl {
       out.T_odom_body = prior_or_odometry(frame.t_capture_ns, prior);
       out.scale_m_per_unit = current_scale();
       out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
+    out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
       out.tracking_ms = ms_since(t0);
       return out;
     }
@@ -993,6 +1002,7 @@ struct MonocularSlam::Impl {
     out.quality = quality;
     out.scale_m_per_unit = current_scale();
     out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
+    out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
     out.metric = initialized && scale.valid() && scale_is_metric();
     stats.keyframes = static_cast<int>(map.keyframes.size());
     stats.map_points = static_cast<int>(map.points.size());
@@ -1118,6 +1128,10 @@ struct MonocularSlam::Impl {
 
     // Step 6. Scale: pairs of visual and metric camera displacements over ~window_s.
     if (quality == TrackingQuality::kGood) add_scale_sample(t_ns);
+    if (quality == TrackingQuality::kGood)
+      last_good_frame = LandpadFrame{kf_relative(T_cam_map, last_kf_id), t_ns, stats.initialisations, Eigen::Vector3d::Zero()};
+    else
+      last_good_frame.reset();
 
     if (p.debug_log)
       std::fprintf(stderr, "dbg t=%.3f c=%.5f %.5f %.5f q=%s exp=%d inl=%d tracks=%d kfs=%zu pts=%zu scale=%.4f valid=%d pairs=%d\n",
@@ -1227,7 +1241,47 @@ struct MonocularSlam::Impl {
     scale_anchor.reset();
   }
 
+  static constexpr double kLandpadMaxSpanS = 3.0;  ///< a landpad pair spans at most this, seconds
+  void add_landpad_observation(TimeNs t_ns, const Eigen::Vector3d& p_pad_in_cam) {
+    ++stats.landpad_observations;
+    if (!initialized || !last_good_frame || last_good_frame->t_ns != t_ns || !p_pad_in_cam.allFinite() ||
+        p_pad_in_cam.z() <= 0.0)
+      return;
+    LandpadFrame now = *last_good_frame;
+    now.p_pad_in_cam = p_pad_in_cam;
+    if (!landpad_anchor || landpad_anchor->map_id != now.map_id) {
+      landpad_anchor = now;
+      return;
+    }
+    if (ns_to_s(t_ns - landpad_anchor->t_ns) < p.scale.window_s) return;
+    // Both poses through the map as it is now (the bundle adjustment may have moved the anchor's).
+    const Eigen::Isometry3d T0 = current_map_pose(landpad_anchor->pose), T1 = current_map_pose(now.pose);
+    const Eigen::Matrix3d R_c0c1 = T0.linear() * T1.linear().transpose();
+    const Eigen::Vector3d c0 = -(T0.linear().transpose() * T0.translation());
+    const Eigen::Vector3d c1 = -(T1.linear().transpose() * T1.translation());
+    ScalePair pair;
+    pair.t0_ns = landpad_anchor->t_ns;
+    pair.t1_ns = t_ns;
+    pair.visual = T0.linear() * (c1 - c0);                               // map units, camera-0 axes
+    pair.metric = landpad_anchor->p_pad_in_cam - R_c0c1 * p_pad_in_cam;  // metres, camera-0 axes
+    pair.from_landpad = true;
+    if (!scale.add(pair)) {
+      // Too little motion for a pair: keep the anchor so that the next one spans more of it (a
+      // hover), up to kLandpadMaxSpanS (then the map's drift between the two would show).
+      if (ns_to_s(t_ns - landpad_anchor->t_ns) > kLandpadMaxSpanS) landpad_anchor = now;
+      return;
+    }
+    ++stats.landpad_pairs;
+    if (p.debug_log)
+      std::fprintf(stderr, "dbg landpad pair: visual %.4f %.4f %.4f metric %.4f %.4f %.4f -> scale %.4f (%d landpad inliers)\n",
+                   pair.visual.x(), pair.visual.y(), pair.visual.z(), pair.metric.x(), pair.metric.y(), pair.metric.z(),
+                   scale.scale(), scale.landpad_inliers());
+    landpad_anchor = now;
+  }
+
   void reset() {
+    last_good_frame.reset();
+    landpad_anchor.reset();
     finish_job(false);
     map.clear();
     tracks.clear();
@@ -1306,6 +1360,9 @@ MonocularSlam::MonocularSlam(const CameraInfo& front, const CameraMount& front_m
 MonocularSlam::~MonocularSlam() = default;
 
 void MonocularSlam::add_navdata(const NavdataMessage& m) { impl_->odometry.add(m); }
+void MonocularSlam::add_landpad_observation(TimeNs t_capture_ns, const Eigen::Vector3d& p_pad_in_cam_m) {
+  impl_->add_landpad_observation(t_capture_ns, p_pad_in_cam_m);
+}
 
 SlamOutput MonocularSlam::track(const VideoFrame& frame, const std::optional<Eigen::Isometry3d>& prior_T_odom_body) {
   return impl_->track(frame, prior_T_odom_body);

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <map>
+#include <random>
 
 #include "alight/camera/mount.h"
 #include "alight/render/scene.h"
@@ -56,6 +57,9 @@ const Flight& approach_flight() {
   return flight;
 }
 
+/// The room scene's landpad centre (on its 0.14 m box at the origin), world frame.
+const Eigen::Vector3d kPadCentreWorld(0.0, 0.0, 0.14);
+
 Eigen::Vector3d true_position(const Flight& f, TimeNs t) {
   auto it = f.truth.lower_bound(t);
   if (it == f.truth.end()) return f.truth.rbegin()->second.translation();
@@ -73,8 +77,10 @@ struct RunResult {
 /// Runs the SLAM over the flight in arrival order; `blank` blacks out frames in [t0, t1).
 /// prior_drift_mps: if non-zero, every frame gets the true odom pose as its prior, shifted by
 /// this velocity times the capture time (the drift of a navdata integration).
+/// landpad_noise_m >= 0: after each frame the pad's true centre in that frame's camera goes to
+/// add_landpad_observation, with this much noise per axis.
 RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs blank_t1 = -1,
-              const Eigen::Vector3d& prior_drift_mps = Eigen::Vector3d::Zero()) {
+              const Eigen::Vector3d& prior_drift_mps = Eigen::Vector3d::Zero(), double landpad_noise_m = -1.0) {
   MonocularSlam slam(f.front, ardrone_mount(CameraId::kFront), params);
   RunResult r;
   std::size_t nav = 0;
@@ -91,6 +97,17 @@ RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs b
       prior->translation() += prior_drift_mps * ns_to_s(fr.t_capture_ns);
     }
     const SlamOutput o = slam.track(frame, prior);
+    if (landpad_noise_m >= 0.0) {
+      static std::mt19937 rng(5);
+      std::normal_distribution<double> n01(0, 1);
+      auto it = f.truth.lower_bound(fr.t_capture_ns);
+      if (it == f.truth.end()) --it;
+      const Eigen::Isometry3d T_world_cam = it->second * ardrone_mount(CameraId::kFront).T_body_cam;
+      const Eigen::Vector3d p_cam = T_world_cam.inverse() * kPadCentreWorld +
+                                    landpad_noise_m * Eigen::Vector3d(n01(rng), n01(rng), n01(rng));
+      // (Whether or not it is in the image: this stands in for a pad seen all along.)
+      if (p_cam.z() > 0.2) slam.add_landpad_observation(fr.t_capture_ns, p_cam);
+    }
     r.out.push_back(o);
     if (o.quality == TrackingQuality::kGood || o.quality == TrackingQuality::kWeak) {
       const Eigen::Vector3d p_world = f.T_world_odom * o.T_odom_body.translation();
@@ -177,6 +194,39 @@ TEST(MonocularSlam, DisplacementsFollowTheTrueMotion) {
   // (measured: 5 mm rms, 12 % of this slow flight's 3 cm steps: the pose jitter of single frames)
   EXPECT_LT(std::sqrt(sq / std::max(1, n)), 0.008);
   EXPECT_LT(err_len, 0.2 * true_len);
+}
+
+/// Length-weighted ratio of the output displacements to the true ones over the flight's last
+/// `last_s` seconds (1: the scale is right).
+double displacement_scale_ratio(const Flight& f, const RunResult& r, double last_s) {
+  double along = 0, true_sq = 0;
+  const TimeNs t_end = r.out.back().t_capture_ns;
+  for (const auto& o : r.out) {
+    if (!o.displacement_anchor || o.displacement_from_ns < 0 || ns_to_s(t_end - o.t_capture_ns) > last_s) continue;
+    const Eigen::Vector3d d_true = true_position(f, o.t_capture_ns) - true_position(f, o.displacement_from_ns);
+    along += (f.T_world_odom.linear() * o.displacement_odom_m).dot(d_true);
+    true_sq += d_true.squaredNorm();
+  }
+  return true_sq > 0 ? along / true_sq : 0.0;
+}
+
+TEST(MonocularSlam, LandpadObservationsGiveTheMetricScale) {
+  // GIVEN the rendered take-off and approach, with the pad's centre in the camera (as the conic
+  // pose gives it, 3 mm noise) after every frame
+  const Flight& f = approach_flight();
+  const RunResult navdata_only = run(f, test_params());
+  const RunResult with_pad = run(f, test_params(), -1, -1, Eigen::Vector3d::Zero(), 0.003);
+  // THEN landpad pairs enter the scale and the displacements of the approach are metric to ~1 %
+  std::printf("landpad observations %d, pairs %d\n", with_pad.stats.landpad_observations, with_pad.stats.landpad_pairs);
+  EXPECT_GT(with_pad.stats.landpad_pairs, 5);
+  EXPECT_GT(with_pad.out.back().scale_landpad_pairs, 3);
+  EXPECT_EQ(navdata_only.stats.landpad_pairs, 0);
+  EXPECT_EQ(navdata_only.out.back().scale_landpad_pairs, 0);
+  const double ratio_pad = displacement_scale_ratio(f, with_pad, 4.0);
+  const double ratio_nav = displacement_scale_ratio(f, navdata_only, 4.0);
+  std::printf("displacement scale over the last 4 s: %.4f with the pad, %.4f with navdata alone\n", ratio_pad,
+              ratio_nav);
+  EXPECT_NEAR(ratio_pad, 1.0, 0.015);
 }
 
 TEST(MonocularSlam, MappingThreadGivesTheSameResultAsSynchronousMapping) {

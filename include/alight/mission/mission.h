@@ -4,8 +4,8 @@
 // (mission/runner.h) feeds it the estimator's state, the flight state and the pad sightings of
 // this cycle, and carries out the command and the actions it returns.
 //
-//   kTakeoff -> kSettle -> [kScan -> kSearch] -> kConfirmFront -> kTurnToPad -> kApproach
-//     -> kSwitchToBottom -> kAcquireBottom -> kCenter -> kDescend -> kLand -> kLanded
+//   kTakeoff -> kSettle -> [kScan -> kSearch] -> kConfirmFront -> kTurnToPad -> [kInitMap]
+//     -> kApproach -> kSwitchToBottom -> kAcquireBottom -> kCenter -> kDescend -> kLand -> kLanded
 //   recovery: kAcquireBottom / kCenter / kDescend --(pad not seen)--> kRecoverClimb
 //             -> kRecoverSearch --(not found)--> kAbort -> kAborted
 //   anything untrustworthy (link lost, inconsistent estimate, time out) -> kAbort
@@ -35,6 +35,7 @@ enum class MissionState {
   kSearch,
   kConfirmFront,
   kTurnToPad,
+  kInitMap,
   kApproach,
   kSwitchToBottom,
   kAcquireBottom,
@@ -67,6 +68,10 @@ struct MissionInputs {
   std::vector<PadSighting> sightings;            ///< new this cycle
   bool link_lost = false;
   double battery_percent = 100.0;
+  /// The monocular SLAM runs but has no map it tracks in (the runner's view): before the approach
+  /// the mission then flies the sideways sway of kInitMap, so that the map starts (and learns its
+  /// scale from the pad) while the pad is still in view. False without SLAM.
+  bool slam_map_needed = false;
 };
 
 struct MissionOutput {
@@ -103,6 +108,18 @@ struct MissionParams {
   double search_timeout_s = 30.0;
   double settle_time_s = 1.5;
   double face_tolerance_deg = 4.0;
+  /// kInitMap: a sideways sway, out by map_init_sway_m to the left of the pad's bearing and back
+  /// (facing the pad all along), flown when the SLAM has no map yet at the end of kTurnToPad.
+  /// The two-view initialisation needs a baseline (SlamParams::init_min_baseline_m, 0.25 m)
+  /// and the sway keeps the pad in the forward camera's view, so that the map's scale is learnt
+  /// from the pad sightings before the blind part of the approach. 0: no sway.
+  /// Off by default: measured, it does not help yet (wide seeds 1001-1010, navigation error at
+  /// the end of the approach 3.3 cm with a 0.35 m sway, 2.2 cm without): the map it starts keeps
+  /// its scale through the sway, but the scale then jumps by up to 40 % once the drone flies
+  /// forward (new points, little parallax), after the filter has pinned it.
+  double map_init_sway_m = 0.0;
+  double map_init_speed_mps = 0.2;
+  double map_init_timeout_s = 10.0;
   double approach_tolerance_m = 0.05;
   double approach_speed_tolerance_mps = 0.15;
   double camera_switch_timeout_s = 2.5;
@@ -191,6 +208,12 @@ class Mission {
   bool scan_started_ = false;        ///< the scan pattern's origin is set
   int confirm_retries_ = 0;          ///< failed confirmations that went back to scanning
   bool scan_ignore_sightings_ = false;  ///< after a failed confirmation: move on to the next stage first
+  Eigen::Vector3d map_init_origin_ = Eigen::Vector3d::Zero();  ///< kInitMap: where the sway starts and ends
+  Eigen::Vector2d map_init_left_ = Eigen::Vector2d::UnitY();  ///< kInitMap: the sway's direction (unit, odom)
+  double map_init_out_m_ = 0.0;      ///< kInitMap: the set-point's offset along the sway now, m
+  bool map_init_returning_ = false;  ///< kInitMap: on the way back
+  /// Goes to kApproach: the set-point over the pad at the approach altitude.
+  void start_approach(const EkfEstimate& e, TimeNs t);
 };
 
 }  // namespace alight

@@ -131,6 +131,8 @@ class MissionRunner {
   void fuse_slam(const slam::SlamOutput& so, RunOutcome& out);
   int slam_map_id_ = 0;  ///< map of the last fused SLAM output (a new map restarts its scale error)
   double slam_ref_scale_ = 1.0;  ///< metres per map unit the displacements of that map are fused through
+  int slam_ref_landpad_pairs_ = 0;  ///< landpad pairs in the SLAM scale slam_ref_scale_ was taken from
+  bool slam_tracking_ = false;   ///< the last SLAM output was tracking (good or weak) in a map
 
   Drone& drone_;
   RunnerParams params_;

@@ -34,6 +34,13 @@ struct ScaleParams {
   double sigma_visual = 0.01;     ///< sigma_P: noise of a visual displacement (map units ~ m)
   double sigma_metric = 0.006;    ///< sigma_I: noise of a vertical metric displacement (two smoothed sonar heights), metres
   double horizontal_weight = 0.1; ///< weight of the flow-based horizontal components (0..1)
+  /// Weight of every component of a landpad pair (ScalePair::from_landpad): its metric side is
+  /// the camera's displacement measured from the pad's conic pose in the two frames, a few mm
+  /// whatever the direction ((sigma_metric / 3 mm)^2).
+  double landpad_weight = 4.0;
+  /// With at least this many landpad pairs stored, the flow-based horizontal components weigh 0
+  /// (0: never): the pad is a metric reference on every axis without the flow's scale error.
+  int landpad_min_pairs = 3;
   double window_s = 0.5;          ///< a pair spans this much time
   double sonar_half_window_s = 0.15; ///< sonar heights are line-fitted over +- this (noise down)
   double min_metric_m = 0.03;     ///< pairs with less (weighted) motion carry no information
@@ -58,6 +65,9 @@ struct ScalePair {
   Eigen::Vector3d visual = Eigen::Vector3d::Zero();  ///< map units, odom axes
   Eigen::Vector3d metric = Eigen::Vector3d::Zero();  ///< metres, odom axes
   bool vertical_valid = true;  ///< false if the sonar saw the ground change in the window
+  /// The metric side is from the landpad (MonocularSlam::add_landpad_observation), both sides in
+  /// the first camera's axes: every axis weighs landpad_weight.
+  bool from_landpad = false;
 };
 
 class ScaleEstimator {
@@ -74,6 +84,7 @@ class ScaleEstimator {
   int pairs() const { return static_cast<int>(pairs_.size()); }
   int inliers() const { return inliers_; }
   int rejected() const { return pairs() - inliers_; }
+  int landpad_inliers() const { return landpad_inliers_; }  ///< of inliers(), from the landpad
   const ScaleParams& params() const { return params_; }
 
   /// The closed form over weighted pairs (no outlier rejection); nullopt-like NaN if undefined.
@@ -92,7 +103,7 @@ class ScaleEstimator {
   std::vector<ScalePair> pairs_;
   bool valid_ = false;
   double scale_ = 1.0, rel_std_ = 1.0;
-  int inliers_ = 0;
+  int inliers_ = 0, landpad_inliers_ = 0;
 };
 
 }  // namespace alight::slam

@@ -152,6 +152,9 @@ struct SlamOutput {
   bool metric = false;            ///< the map scale is known well enough (see scale_rel_std)
   double scale_m_per_unit = 1.0;  ///< metres per map unit (ML estimate)
   double scale_rel_std = 1.0;
+  /// Landpad pairs among the scale estimator's inliers (add_landpad_observation): the scale is
+  /// then measured against the pad's metric size, not only against the navdata.
+  int scale_landpad_pairs = 0;
   /// Body pose in the odom frame, metres. While lost or not initialised: the prior (or the
   /// navdata dead reckoning), with a large position_std_m; do not fuse it then.
   Eigen::Isometry3d T_odom_body = Eigen::Isometry3d::Identity();
@@ -185,6 +188,7 @@ struct SlamStats {
   double mapping_ms_max = 0.0;
   double mapping_wait_ms_total = 0.0;  ///< time the tracker waited for a late mapping job
   int scale_pairs = 0, scale_pairs_rejected = 0;
+  int landpad_observations = 0, landpad_pairs = 0;  ///< add_landpad_observation calls; pairs made
   bool first_view_anchored = false;  ///< the map was re-anchored on the first frame (anchor_first_view)
   double anchor_shift_m = 0.0;       ///< how far that moved the output (metres)
 };
@@ -207,6 +211,15 @@ class MonocularSlam {
   /// anchors the map to odom at initialisation and is a hint for relocalisation; the SLAM pose
   /// is its own. Without it, the SLAM's navdata dead reckoning stands in.
   SlamOutput track(const VideoFrame& frame, const std::optional<Eigen::Isometry3d>& prior_T_odom_body);
+
+  /// The verified landpad's centre in the camera frame of the frame track() was last called with
+  /// (OpenCV camera axes of the undistorted image, metres, from the conic pose: its size is
+  /// metric). With the pad's centre of an earlier tracked frame of the same map (>= window_s
+  /// before), it makes a scale pair whose metric side needs no navdata: the camera's displacement
+  /// in the first camera's axes is p0 - R_c0c1 p1 (R_c0c1 from the map, scale-free), the visual
+  /// side the map's displacement of the camera centre in the same axes. Ignored unless that frame
+  /// was tracked well (good).
+  void add_landpad_observation(TimeNs t_capture_ns, const Eigen::Vector3d& p_pad_in_cam_m);
 
   const SlamStats& stats() const;
   const SlamParams& params() const;
