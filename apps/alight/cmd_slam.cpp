@@ -12,6 +12,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "alight/camera/mount.h"
+#include "alight/perception/pad_detector.h"
 #include "alight/sim/recording.h"
 #include "alight/slam/navdata_odometry.h"
 #include "alight/slam/slam.h"
@@ -26,6 +27,8 @@ struct SlamArgs {
   bool json = false, quiet = false, synchronous = false, debug = false;
   std::optional<double> scale_tau_s, scale_horizontal_weight;
   bool no_anchor = false, integrate = false;
+  bool no_landpad = false;
+  double pad_radius_m = PadDetectorParams{}.pad_radius_m;
 };
 
 /// Truth body position at t (linear interpolation; held at the ends).
@@ -74,6 +77,14 @@ int run_slam(const SlamArgs& a) {
   if (auto err = params.validate(); !err.empty()) return fail(err);
   const CameraMount mount = ardrone_mount(CameraId::kFront);
   slam::MonocularSlam slam(*cam, mount, params);
+  // The landpad's centre on every frame where it is verified (as in the mission): scale pairs
+  // against the pad's metric size. The drone's attitude at capture picks the conic's solution.
+  PadDetectorParams det_params;
+  det_params.pad_radius_m = a.pad_radius_m;
+  if (auto err = det_params.validate(); !err.empty()) return fail(err);
+  std::optional<PadDetector> detector;
+  if (!a.no_landpad) detector.emplace(*cam, CameraId::kFront, det_params);
+  int landpad_frames = 0;
   // The prior: navdata dead reckoning in odom, anchored at the known start (the origin).
   slam::NavdataOdometry prior;
   std::vector<NavdataMessage> navdata = rec->navdata;
@@ -130,6 +141,15 @@ int run_slam(const SlamArgs& a) {
     std::optional<Eigen::Isometry3d> T_prior;
     if (auto s = prior.at(rf.t_capture_ns)) T_prior = s->T_odom_body();
     const slam::SlamOutput o = slam.track(f, T_prior);
+    if (detector) {
+      DetectContext ctx;
+      if (nav > 0) ctx.attitude = navdata[nav - 1].attitude_rad;  // the newest arrived by now
+      const DetectResult d = detector->detect(f.image, ctx);
+      if (!d.detections.empty()) {
+        slam.add_landpad_observation(f.t_capture_ns, d.detections.front().center_cam_m);
+        ++landpad_frames;
+      }
+    }
     const bool tracked = o.quality == slam::TrackingQuality::kGood || o.quality == slam::TrackingQuality::kWeak;
     if (tracked) {
       tracking_ms.push_back(o.tracking_ms);
@@ -226,6 +246,8 @@ int run_slam(const SlamArgs& a) {
                      {"tracking_ms_median", round_to(t_med, 3)},
                      {"lost_frames", st.lost_frames},
                      {"tracked_frames", rows.size()},
+                     {"landpad_frames", landpad_frames},
+                     {"landpad_pairs", st.landpad_pairs},
                      {"keyframes", st.keyframes_created},
                      {"relocalisations", st.relocalisations},
                      {"mapping_ms_mean", round_to(st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, 3)}};
@@ -234,6 +256,8 @@ int run_slam(const SlamArgs& a) {
   }
   fmt::print("alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} initialisations\n",
              frames.size(), rows.size(), st.lost_frames, st.relocalisations, st.initialisations);
+  if (detector)
+    fmt::print("landpad: verified in {} frames, {} scale pairs from it\n", landpad_frames, st.landpad_pairs);
   fmt::print("map: {} keyframes created ({} culled, {} left), {} points, {} bundle adjustments "
              "(mean {:.1f} ms, max {:.1f} ms, tracker waited {:.1f} ms in all)\n",
              st.keyframes_created, st.keyframes_culled, st.keyframes, st.map_points, st.ba_runs,
@@ -273,6 +297,9 @@ const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* 
   cmd->add_option("--scale-horizontal-weight", a->scale_horizontal_weight,
                   "scale estimator: weight of the flow-based horizontal displacements (0..1)");
   cmd->add_flag("--no-anchor", a->no_anchor, "do not re-anchor the map on the first view");
+  cmd->add_flag("--no-landpad", a->no_landpad,
+                "do not detect the landpad (its metric size gives scale pairs, as in the mission)");
+  cmd->add_option("--pad-radius", a->pad_radius_m, "the landpad's outer radius, m")->check(CLI::PositiveNumber);
   cmd->add_flag("--integrate", a->integrate, "odometry-style output once the scale is metric (SlamParams::integrate_output)");
   cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
 }};
