@@ -53,9 +53,10 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
   const int step = int(padded.step);
   // The hysteresis stack as a plain array with a local top pointer (a vector's end pointer would
   // be reloaded after every byte store, which may alias it). Every pixel is pushed at most once
-  // (strong ones by the scan, weak ones when they become edges), so H * W entries suffice; the
+  // (strong ones by the scan, weak ones when they become edges), so H * W entries suffice, plus
+  // one: the branch-free pushes below store an entry at the top before deciding to keep it. The
   // buffer is kept across calls.
-  const size_t capacity = size_t(H) * size_t(W);
+  const size_t capacity = size_t(H) * size_t(W) + 1;
   if (stack.size() < capacity) stack.resize(capacity);
   uint8_t** const bottom = stack.data();
   uint8_t** top = bottom;
@@ -88,15 +89,18 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
       out[x] = uint8_t(keep + (keep & int(v > high)));  // 0, kWeak or kStrong
     }
     // Strong pixels seed the hysteresis: 8 bytes at a time, the strong ones (value 2, the only
-    // value with bit 1 set) found by counting trailing zeros of the masked word.
+    // value with bit 1 set). A word with any is pushed byte by byte without branches: each
+    // byte's address is stored and the top advances by its strong bit (a loop over the set bits
+    // mispredicts its exit on almost every such word).
     int x = 0;
     for (; x + 8 <= W; x += 8) {
       uint64_t word;
       std::memcpy(&word, out + x, 8);
-      uint64_t strong = word & 0x0202020202020202ull;
-      while (strong != 0) {
-        *top++ = out + x + (__builtin_ctzll(strong) >> 3);
-        strong &= strong - 1;
+      const uint64_t strong = (word & 0x0202020202020202ull) >> 1;
+      if (strong == 0) continue;
+      for (int b = 0; b < 8; ++b) {
+        *top = out + x + b;
+        top += (strong >> (8 * b)) & 1;
       }
     }
     for (; x < W; ++x)
@@ -128,20 +132,32 @@ int canny_padded(const cv::Mat& dx, const cv::Mat& dy, int low, int high, cv::Ma
 
 int median_gradient(const cv::Mat& dx, const cv::Mat& dy, std::vector<int>& hist) {
   constexpr int kBins = 2048;
-  hist.assign(kBins, 0);
+  // Four interleaved histograms, one per sample of every four along the row: neighbouring
+  // pixels mostly fall into the same bin, and one histogram would chain every increment to the
+  // previous one through memory. Their sum is the histogram of all samples.
+  constexpr int kWays = 4;
+  hist.assign(kWays * kBins, 0);
+  int* const h = hist.data();
   int count = 0;
   for (int y = 0; y < dx.rows; y += 2) {
     const int16_t* gx = dx.ptr<int16_t>(y);
     const int16_t* gy = dy.ptr<int16_t>(y);
-    for (int x = 0; x < dx.cols; x += 2) {
-      const int m = std::abs(int(gx[x])) + std::abs(int(gy[x]));
-      ++hist[std::min(m, kBins - 1)];
-      ++count;
+    auto bin = [&](int x) {
+      return std::min(std::abs(int(gx[x])) + std::abs(int(gy[x])), kBins - 1);
+    };
+    int x = 0;
+    for (; x + 6 < dx.cols; x += 8) {
+      ++h[bin(x)];
+      ++h[kBins + bin(x + 2)];
+      ++h[2 * kBins + bin(x + 4)];
+      ++h[3 * kBins + bin(x + 6)];
     }
+    for (; x < dx.cols; x += 2) ++h[bin(x)];
+    count += (dx.cols + 1) / 2;
   }
   int acc = 0, median = 0;
   for (; median < kBins; ++median) {
-    acc += hist[median];
+    acc += h[median] + h[kBins + median] + h[2 * kBins + median] + h[3 * kBins + median];
     if (2 * acc >= count) break;
   }
   return median;
