@@ -27,6 +27,7 @@ struct Tracer {
   const int16_t* gx = nullptr;
   const int16_t* gy = nullptr;
   int gstride = 0;
+  int goff[8] = {};  // index offsets into gx, gy of the eight directions
 
   explicit Tracer(cv::Mat& padded) : base(padded.data), stride(int(padded.step)) {
     for (int d = 0; d < 8; ++d) off[d] = kDy[d] * stride + kDx[d];
@@ -34,26 +35,37 @@ struct Tracer {
 
   // One edge continues into a neighbour only if their gradients point to the same side: the
   // two edges of a thin line (or of a ring's inner and outer boundary a pixel apart) have
-  // opposite gradients and stay separate contours.
-  bool same_side(int x, int y, int d) const {
-    if (!gx) return true;
-    const int i = (y - 1) * gstride + (x - 1);
-    const int j = i + kDy[d] * gstride + kDx[d];
-    return int(gx[i]) * gx[j] + int(gy[i]) * gy[j] > 0;
+  // opposite gradients and stay separate contours. `gi`: the pixel's index into gx, gy.
+  template <bool kGradients>
+  bool same_side(int gi, int gxi, int gyi, int d) const {
+    if constexpr (!kGradients) {
+      return true;
+    } else {
+      const int j = gi + goff[d];
+      return gxi * gx[j] + gyi * gy[j] > 0;
+    }
   }
 
   // Follows untraced pixels from (x, y) (padded coordinates), preferring the smallest turn
   // relative to `dir` (or 4-neighbours first when dir < 0). Appends the visited pixels (image
   // coordinates) and returns the first direction taken, or -1 if none.
   int trace(int x, int y, int dir, std::vector<cv::Point>& out) {
+    return gx ? trace_impl<true>(x, y, dir, out) : trace_impl<false>(x, y, dir, out);
+  }
+
+  template <bool kGradients>
+  int trace_impl(int x, int y, int dir, std::vector<cv::Point>& out) {
     uint8_t* p = base + y * stride + x;
+    // The gradient index and values move with p (one load per pixel, not per neighbour tried).
+    int gi = kGradients ? (y - 1) * gstride + (x - 1) : 0;
     int first = -1;
     for (;;) {
+      const int gxi = kGradients ? gx[gi] : 0, gyi = kGradients ? gy[gi] : 0;
       int next = -1;
       if (dir < 0) {
         static constexpr int kOrder[8] = {0, 2, 4, 6, 1, 3, 5, 7};
         for (int d : kOrder) {
-          if (p[off[d]] == kEdge && same_side(x, y, d)) {
+          if (p[off[d]] == kEdge && same_side<kGradients>(gi, gxi, gyi, d)) {
             next = d;
             break;
           }
@@ -62,7 +74,7 @@ struct Tracer {
         static constexpr int kTurn[7] = {0, 1, -1, 2, -2, 3, -3};
         for (int t : kTurn) {
           const int d = (dir + t) & 7;
-          if (p[off[d]] == kEdge && same_side(x, y, d)) {
+          if (p[off[d]] == kEdge && same_side<kGradients>(gi, gxi, gyi, d)) {
             next = d;
             break;
           }
@@ -71,6 +83,7 @@ struct Tracer {
       if (next < 0) return first;
       if (first < 0) first = next;
       p += off[next];
+      if constexpr (kGradients) gi += goff[next];
       x += kDx[next];
       y += kDy[next];
       *p = kTraced;
@@ -96,6 +109,7 @@ void link_edges_padded(cv::Mat& padded, int min_length, std::vector<cv::Point>& 
     tr.gx = dx->ptr<int16_t>();
     tr.gy = dy->ptr<int16_t>();
     tr.gstride = W;
+    for (int d = 0; d < 8; ++d) tr.goff[d] = kDy[d] * W + kDx[d];
   }
   std::vector<cv::Point> bwd;
   // Traces the contour through the untraced edge pixel (x, y) (padded coordinates).
