@@ -204,7 +204,7 @@ void EllipseDetector::segment_curves(std::span<const cv::Point2f> pts,
     }
     if (split < 0) {
       build(0, true);
-      add_arc(pts, raw, u, 0, int(u.size()) - 1, true);
+      add_arc(pts, raw, u, len, turn, 0, int(u.size()) - 1, true);
       return;
     }
     start = split;
@@ -217,14 +217,14 @@ void EllipseDetector::segment_curves(std::span<const cv::Point2f> pts,
   for (int k = 1; k < last; ++k) {
     const int sk = turn[k] > 0 ? 1 : -1;
     if (breaks(k) || (sign != 0 && sk != sign)) {
-      add_arc(pts, raw, u, a0, k, false);
+      add_arc(pts, raw, u, len, turn, a0, k, false);
       a0 = k;
       sign = 0;
     } else {
       sign = sk;
     }
   }
-  add_arc(pts, raw, u, a0, last, false);
+  add_arc(pts, raw, u, len, turn, a0, last, false);
 }
 
 // Edge polarity of the raw contour points i0..i1 (indices mod n, in traversal order): the sign of
@@ -247,19 +247,18 @@ int EllipseDetector::arc_polarity(std::span<const cv::Point> raw, int i0, int i1
 }
 
 void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const cv::Point> raw,
-                              std::span<const int> u, int first, int last, bool closed) {
+                              std::span<const int> u, std::span<const float> seg_len,
+                              std::span<const float> turn, int first, int last, bool closed) {
   if (last - first < 2) return;  // a single segment is a straight line
   const int n = int(pts.size());
-  float total = 0, length = 0;
-  cv::Point2f prev = pts[u[first + 1] % n] - pts[u[first] % n];
-  length += norm(prev);
+  float total = 0, length = seg_len[first];
   for (int k = first + 1; k < last; ++k) {
-    const cv::Point2f s = pts[u[k + 1] % n] - pts[u[k] % n];
-    total += turn_angle(prev, s);
-    length += norm(s);
-    prev = s;
+    total += turn[k];
+    length += seg_len[k];
   }
-  if (closed) total += turn_angle(prev, pts[u[first + 1] % n] - pts[u[first] % n]);
+  if (closed)
+    total += turn_angle(pts[u[last] % n] - pts[u[last - 1] % n],
+                        pts[u[first + 1] % n] - pts[u[first] % n]);
   if (std::fabs(total) < 0.1f) return;  // practically straight
 
   Arc arc;

@@ -153,8 +153,11 @@ class EllipseDetector {
   void detect_edges(const cv::Mat& gray, EllipseStats& st);
   void segment_curves(std::span<const cv::Point2f> pts, std::span<const cv::Point> raw,
                       std::span<const int> verts, bool closed);
+  /// seg_len[k], turn[k]: length of segment verts[k]..verts[k+1] and the turn at verts[k]
+  /// (from segment k - 1 to k), as segment_curves computed them.
   void add_arc(std::span<const cv::Point2f> pts, std::span<const cv::Point> raw,
-               std::span<const int> verts, int first, int last, bool closed);
+               std::span<const int> verts, std::span<const float> seg_len,
+               std::span<const float> turn, int first, int last, bool closed);
   int arc_polarity(std::span<const cv::Point> raw, int i0, int i1) const;
   void complete_group(const Ellipse& e, int polarity);
   void group_and_fit(std::vector<Ellipse>& found, EllipseStats& st);
