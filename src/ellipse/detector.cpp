@@ -374,6 +374,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
   }
   used_.assign(na, 0);
   pair_fits_.clear();
+  thread_local std::vector<int> near;  // positions in starts / ends (the neighbour scan)
+  near.resize(na);
 
   const float gap_max = float(p.group_max_gap_px);
   const float turn_max = float(p.group_max_turn_deg * M_PI / 180.0);
@@ -445,11 +447,15 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
         auto lo = std::lower_bound(idx.begin(), idx.end(), q.x - gap_max,
                                    [](const EndPoint& ep, float x) { return ep.x < x; });
         cands.clear();
-        for (auto it = lo; it != idx.end(); ++it) {
-          if (it->x > q.x + gap_max) break;
-          // Cheap rejections first (each implies link_cost < 0 or a skip below).
-          if (std::fabs(it->y - q.y) > gap_max) continue;
-          if (it->polarity != tip.polarity) continue;
+        // Cheap rejections first (each implies link_cost < 0 or a skip below), without branches:
+        // the end points of the x strip that also pass the y window and the polarity, in order.
+        int n_near = 0;
+        for (auto it = lo; it != idx.end() && !(it->x > q.x + gap_max); ++it) {
+          near[n_near] = int(it - idx.begin());
+          n_near += int(!(std::fabs(it->y - q.y) > gap_max)) & int(it->polarity == tip.polarity);
+        }
+        for (int k = 0; k < n_near; ++k) {
+          const auto it = idx.begin() + near[k];
           const int j = it->arc;
           if (used_[j] || std::find(group_.begin(), group_.end(), j) != group_.end()) continue;
           const Arc& aj = arcs_[j];
