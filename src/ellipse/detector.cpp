@@ -372,6 +372,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     const Arc& e = arcs_[by_end_x[k]];
     ends[k] = {e.p1.x, e.p1.y, by_end_x[k], e.polarity};
   }
+  arc_starts_.resize(na);
+  for (int k = 0; k < na; ++k) arc_starts_[k] = {arcs_[k].p0.x, arcs_[k].p0.y, arcs_[k].polarity};
   used_.assign(na, 0);
   pair_fits_.clear();
   thread_local std::vector<int> near;  // positions in starts / ends (the neighbour scan)
@@ -907,10 +909,21 @@ void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   const double tol = 1.5 * params_.inlier_px;
   const double reach = e.a + 3 * tol;
   const SampsonDistance dist(e);
-  for (int k = 0; k < int(arcs_.size()); ++k) {
+  // The cheap rejections without branches first (arcs used, of the other polarity or starting
+  // out of reach), over the compact start records; the rest in arc order as before.
+  const int na = int(arcs_.size());
+  thread_local std::vector<int> near;
+  near.resize(na);
+  int n_near = 0;
+  for (int k = 0; k < na; ++k) {
+    const ArcStart& s = arc_starts_[k];
+    near[n_near] = k;
+    n_near += int(!used_[k]) & int(s.polarity == polarity) & int(!(std::fabs(s.x - e.cx) > reach)) &
+              int(!(std::fabs(s.y - e.cy) > reach));
+  }
+  for (int m = 0; m < n_near; ++m) {
+    const int k = near[m];
     const Arc& a = arcs_[k];
-    if (used_[k] || a.polarity != polarity) continue;
-    if (std::fabs(a.p0.x - e.cx) > reach || std::fabs(a.p0.y - e.cy) > reach) continue;
     if (std::find(group_.begin(), group_.end(), k) != group_.end()) continue;
     const cv::Point2f& mid = arc_pts_[(a.begin + a.end) / 2];
     if (dist(mid.x, mid.y) > tol) continue;

@@ -185,6 +185,12 @@ class EllipseDetector {
   std::vector<Arc> arcs_;
   std::vector<int> by_start_x_;
   std::vector<char> used_;
+  /// Start point and polarity of every arc (arcs_ order): what complete_group tests first.
+  struct ArcStart {
+    float x, y;
+    int polarity;
+  };
+  std::vector<ArcStart> arc_starts_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
   /// Two-arc fits of one frame, by arc pair: open addressing in a table kept across frames (a
