@@ -204,7 +204,7 @@ void EllipseDetector::segment_curves(std::span<const cv::Point2f> pts,
     }
     if (split < 0) {
       build(0, true);
-      add_arc(pts, raw, u, 0, int(u.size()) - 1, true);
+      add_arc(pts, raw, u, len, turn, 0, int(u.size()) - 1, true);
       return;
     }
     start = split;
@@ -217,14 +217,14 @@ void EllipseDetector::segment_curves(std::span<const cv::Point2f> pts,
   for (int k = 1; k < last; ++k) {
     const int sk = turn[k] > 0 ? 1 : -1;
     if (breaks(k) || (sign != 0 && sk != sign)) {
-      add_arc(pts, raw, u, a0, k, false);
+      add_arc(pts, raw, u, len, turn, a0, k, false);
       a0 = k;
       sign = 0;
     } else {
       sign = sk;
     }
   }
-  add_arc(pts, raw, u, a0, last, false);
+  add_arc(pts, raw, u, len, turn, a0, last, false);
 }
 
 // Edge polarity of the raw contour points i0..i1 (indices mod n, in traversal order): the sign of
@@ -247,19 +247,18 @@ int EllipseDetector::arc_polarity(std::span<const cv::Point> raw, int i0, int i1
 }
 
 void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const cv::Point> raw,
-                              std::span<const int> u, int first, int last, bool closed) {
+                              std::span<const int> u, std::span<const float> seg_len,
+                              std::span<const float> turn, int first, int last, bool closed) {
   if (last - first < 2) return;  // a single segment is a straight line
   const int n = int(pts.size());
-  float total = 0, length = 0;
-  cv::Point2f prev = pts[u[first + 1] % n] - pts[u[first] % n];
-  length += norm(prev);
+  float total = 0, length = seg_len[first];
   for (int k = first + 1; k < last; ++k) {
-    const cv::Point2f s = pts[u[k + 1] % n] - pts[u[k] % n];
-    total += turn_angle(prev, s);
-    length += norm(s);
-    prev = s;
+    total += turn[k];
+    length += seg_len[k];
   }
-  if (closed) total += turn_angle(prev, pts[u[first + 1] % n] - pts[u[first] % n]);
+  if (closed)
+    total += turn_angle(pts[u[last] % n] - pts[u[last - 1] % n],
+                        pts[u[first + 1] % n] - pts[u[first] % n]);
   if (std::fabs(total) < 0.1f) return;  // practically straight
 
   Arc arc;
@@ -373,8 +372,12 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     const Arc& e = arcs_[by_end_x[k]];
     ends[k] = {e.p1.x, e.p1.y, by_end_x[k], e.polarity};
   }
+  arc_starts_.resize(na);
+  for (int k = 0; k < na; ++k) arc_starts_[k] = {arcs_[k].p0.x, arcs_[k].p0.y, arcs_[k].polarity};
   used_.assign(na, 0);
   pair_fits_.clear();
+  thread_local std::vector<int> near;  // positions in starts / ends (the neighbour scan)
+  near.resize(na);
 
   const float gap_max = float(p.group_max_gap_px);
   const float turn_max = float(p.group_max_turn_deg * M_PI / 180.0);
@@ -446,11 +449,15 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
         auto lo = std::lower_bound(idx.begin(), idx.end(), q.x - gap_max,
                                    [](const EndPoint& ep, float x) { return ep.x < x; });
         cands.clear();
-        for (auto it = lo; it != idx.end(); ++it) {
-          if (it->x > q.x + gap_max) break;
-          // Cheap rejections first (each implies link_cost < 0 or a skip below).
-          if (std::fabs(it->y - q.y) > gap_max) continue;
-          if (it->polarity != tip.polarity) continue;
+        // Cheap rejections first (each implies link_cost < 0 or a skip below), without branches:
+        // the end points of the x strip that also pass the y window and the polarity, in order.
+        int n_near = 0;
+        for (auto it = lo; it != idx.end() && !(it->x > q.x + gap_max); ++it) {
+          near[n_near] = int(it - idx.begin());
+          n_near += int(!(std::fabs(it->y - q.y) > gap_max)) & int(it->polarity == tip.polarity);
+        }
+        for (int k = 0; k < n_near; ++k) {
+          const auto it = idx.begin() + near[k];
           const int j = it->arc;
           if (used_[j] || std::find(group_.begin(), group_.end(), j) != group_.end()) continue;
           const Arc& aj = arcs_[j];
@@ -902,10 +909,21 @@ void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
   const double tol = 1.5 * params_.inlier_px;
   const double reach = e.a + 3 * tol;
   const SampsonDistance dist(e);
-  for (int k = 0; k < int(arcs_.size()); ++k) {
+  // The cheap rejections without branches first (arcs used, of the other polarity or starting
+  // out of reach), over the compact start records; the rest in arc order as before.
+  const int na = int(arcs_.size());
+  thread_local std::vector<int> near;
+  near.resize(na);
+  int n_near = 0;
+  for (int k = 0; k < na; ++k) {
+    const ArcStart& s = arc_starts_[k];
+    near[n_near] = k;
+    n_near += int(!used_[k]) & int(s.polarity == polarity) & int(!(std::fabs(s.x - e.cx) > reach)) &
+              int(!(std::fabs(s.y - e.cy) > reach));
+  }
+  for (int m = 0; m < n_near; ++m) {
+    const int k = near[m];
     const Arc& a = arcs_[k];
-    if (used_[k] || a.polarity != polarity) continue;
-    if (std::fabs(a.p0.x - e.cx) > reach || std::fabs(a.p0.y - e.cy) > reach) continue;
     if (std::find(group_.begin(), group_.end(), k) != group_.end()) continue;
     const cv::Point2f& mid = arc_pts_[(a.begin + a.end) / 2];
     if (dist(mid.x, mid.y) > tol) continue;
