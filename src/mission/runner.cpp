@@ -45,8 +45,8 @@ constexpr double kSlamScalePriorStd = 0.3;
 // The SLAM's scale counts as measured against the landpad with this many landpad pairs among its
 // inliers and a relative std below kLandpadScaleMaxRelStd; its std is never taken below
 // kLandpadScaleMinRelStd (the pad's radius is known to ~0.5 %, the conic pose's depth to ~0.5 %).
-constexpr int kMinLandpadPairs = 3;
-constexpr double kLandpadScaleMaxRelStd = 0.03;
+constexpr int kMinLandpadPairs = 2;
+constexpr double kLandpadScaleMaxRelStd = 0.05;
 constexpr double kLandpadScaleMinRelStd = 0.007;
 }  // namespace
 

@@ -12,7 +12,7 @@ std::string ScaleParams::validate() const {
   if (!(sigma_visual > 0) || !(sigma_metric > 0)) return "scale: sigmas must be positive";
   if (!(horizontal_weight >= 0 && horizontal_weight <= 1)) return "scale: horizontal_weight must be in [0, 1]";
   if (!(landpad_weight >= 0 && landpad_weight <= 100)) return "scale: landpad_weight must be in [0, 100]";
-  if (!(window_s > 0)) return "scale: window_s must be positive";
+  if (!(window_s > 0) || !(landpad_window_s > 0)) return "scale: window_s and landpad_window_s must be positive";
   if (!(outlier_k > 0)) return "scale: outlier_k must be positive";
   if (min_pairs < 1 || max_pairs < min_pairs) return "scale: need 1 <= min_pairs <= max_pairs";
   if (rounds < 1) return "scale: rounds must be >= 1";

@@ -1253,7 +1253,7 @@ struct MonocularSlam::Impl {
       landpad_anchor = now;
       return;
     }
-    if (ns_to_s(t_ns - landpad_anchor->t_ns) < p.scale.window_s) return;
+    if (ns_to_s(t_ns - landpad_anchor->t_ns) < p.scale.landpad_window_s) return;
     // Both poses through the map as it is now (the bundle adjustment may have moved the anchor's).
     const Eigen::Isometry3d T0 = current_map_pose(landpad_anchor->pose), T1 = current_map_pose(now.pose);
     const Eigen::Matrix3d R_c0c1 = T0.linear() * T1.linear().transpose();

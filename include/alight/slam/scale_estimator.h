@@ -42,6 +42,9 @@ struct ScaleParams {
   /// (0: never): the pad is a metric reference on every axis without the flow's scale error.
   int landpad_min_pairs = 3;
   double window_s = 0.5;          ///< a pair spans this much time
+  /// A landpad pair spans at least this much time (its metric side is mm-accurate, and the map
+  /// often starts only shortly before the pad leaves the view).
+  double landpad_window_s = 0.2;
   double sonar_half_window_s = 0.15; ///< sonar heights are line-fitted over +- this (noise down)
   double min_metric_m = 0.03;     ///< pairs with less (weighted) motion carry no information
   double outlier_k = 3.0;         ///< rejection threshold, robust standard deviations
