@@ -19,7 +19,6 @@ MissionRunner::MissionRunner(Drone& drone, const CameraInfo& front, const Camera
       mission_(params_.mission),
       front_(front, CameraId::kFront, params_.detector),
       bottom_(bottom, CameraId::kBottom, params_.detector) {
-
   if (params_.use_slam)
     slam_ = std::make_unique<slam::MonocularSlam>(front, ardrone_mount(CameraId::kFront, params_.mission.mount),
                                                   params_.slam);

@@ -1249,7 +1249,8 @@ struct MonocularSlam::Impl {
       return;
     LandpadFrame now = *last_good_frame;
     now.p_pad_in_cam = p_pad_in_cam;
-    if (!landpad_anchor || landpad_anchor->map_id != now.map_id) {
+    if (!landpad_anchor || landpad_anchor->map_id != now.map_id ||
+        ns_to_s(t_ns - landpad_anchor->t_ns) > kLandpadMaxSpanS) {
       landpad_anchor = now;
       return;
     }
@@ -1268,7 +1269,6 @@ struct MonocularSlam::Impl {
     if (!scale.add(pair)) {
       // Too little motion for a pair: keep the anchor so that the next one spans more of it (a
       // hover), up to kLandpadMaxSpanS (then the map's drift between the two would show).
-      if (ns_to_s(t_ns - landpad_anchor->t_ns) > kLandpadMaxSpanS) landpad_anchor = now;
       return;
     }
     ++stats.landpad_pairs;

@@ -214,11 +214,11 @@ class MonocularSlam {
 
   /// The verified landpad's centre in the camera frame of the frame track() was last called with
   /// (OpenCV camera axes of the undistorted image, metres, from the conic pose: its size is
-  /// metric). With the pad's centre of an earlier tracked frame of the same map (>= window_s
-  /// before), it makes a scale pair whose metric side needs no navdata: the camera's displacement
-  /// in the first camera's axes is p0 - R_c0c1 p1 (R_c0c1 from the map, scale-free), the visual
-  /// side the map's displacement of the camera centre in the same axes. Ignored unless that frame
-  /// was tracked well (good).
+  /// metric). With the pad's centre of an earlier tracked frame of the same map (from
+  /// ScaleParams::landpad_window_s to 3 s before), it makes a scale pair whose metric side needs
+  /// no navdata: the camera's displacement in the first camera's axes is p0 - R_c0c1 p1 (R_c0c1
+  /// from the map, scale-free), the visual side the map's displacement of the camera centre in
+  /// the same axes. Ignored unless that frame was tracked well (good).
   void add_landpad_observation(TimeNs t_capture_ns, const Eigen::Vector3d& p_pad_in_cam_m);
 
   const SlamStats& stats() const;
