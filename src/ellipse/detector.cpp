@@ -1032,30 +1032,28 @@ std::vector<Ellipse> EllipseDetector::suppress_duplicates(EllipseStats& st) cons
 
 std::vector<Ellipse> EllipseDetector::detect(const cv::Mat& gray, EllipseStats* stats,
                                              const cv::Mat* point_map) {
-  EllipseStats local;
-  EllipseStats& st = stats ? *stats : local;
-  st = {};
-  const auto t_start = Clock::now();
-  if (!first_pass(gray, st, point_map)) return {};
-  auto t = Clock::now();
-  // Step 7. Scale-aware second pass on the small candidates that were rejected.
-  refine_small(pass_src_, pass_map_, found_, st);
-  pass_src_.release();
-  st.refine_ms = ms_since(t);
-  std::vector<Ellipse> kept = suppress_duplicates(st);
-  st.nms_ms = ms_since(t);
-  st.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();
-  return kept;
+  return run_passes(gray, stats, point_map, true);
 }
 
 std::vector<Ellipse> EllipseDetector::detect_first_pass(const cv::Mat& gray, EllipseStats* stats,
                                                         const cv::Mat* point_map) {
+  return run_passes(gray, stats, point_map, false);
+}
+
+std::vector<Ellipse> EllipseDetector::run_passes(const cv::Mat& gray, EllipseStats* stats, const cv::Mat* point_map,
+                                                 bool second_pass) {
   EllipseStats local;
   EllipseStats& st = stats ? *stats : local;
   st = {};
   const auto t_start = Clock::now();
   if (!first_pass(gray, st, point_map)) return {};
   auto t = Clock::now();
+  if (second_pass) {
+    // Step 7. Scale-aware second pass on the small candidates that were rejected.
+    refine_small(pass_src_, pass_map_, found_, st);
+    pass_src_.release();
+    st.refine_ms = ms_since(t);
+  }
   std::vector<Ellipse> kept = suppress_duplicates(st);
   st.nms_ms = ms_since(t);
   st.total_ms = std::chrono::duration<double, std::milli>(Clock::now() - t_start).count();

@@ -169,6 +169,9 @@ class EllipseDetector {
   void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
   bool first_pass(const cv::Mat& gray, EllipseStats& st, const cv::Mat* point_map);
+  /// detect (second_pass true: step 7 too) and detect_first_pass.
+  std::vector<Ellipse> run_passes(const cv::Mat& gray, EllipseStats* stats, const cv::Mat* point_map,
+                                  bool second_pass);
   /// Step 8 on found_.
   std::vector<Ellipse> suppress_duplicates(EllipseStats& st) const;
 
