@@ -102,6 +102,11 @@ DroneCommand Mission::fly(const MissionInputs& in, double dt) {
   return pid_.update(s, setpoint_, dt);
 }
 
+void Mission::face_pad(const EkfEstimate& e) {
+  const Eigen::Vector3d rel = e.pad_rel_world();
+  if (rel.head<2>().norm() > 0.3) setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
+}
+
 void Mission::start_approach(const EkfEstimate& e, TimeNs t) {
   const Setpoint target = over_pad(e, params_.approach_altitude_m);
   setpoint_ = target;
@@ -309,8 +314,7 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       break;
     }
     case MissionState::kTurnToPad: {
-      const Eigen::Vector3d rel = e.pad_rel_world();
-      if (rel.head<2>().norm() > 0.3) setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
+      face_pad(e);
       const double err = std::abs(rad2deg(wrap_angle(setpoint_.yaw_rad - e.attitude_rad.yaw)));
       if (held(err < params_.face_tolerance_deg, 0.4)) {
         if (in.slam_map_needed && params_.map_init_sway_m > 0) {
@@ -332,8 +336,7 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
     case MissionState::kInitMap: {
       // Out to the left of the pad's bearing and back, facing the pad; the set-point moves at
       // map_init_speed and the drone must reach each end before the next leg.
-      const Eigen::Vector3d rel = e.pad_rel_world();
-      if (rel.head<2>().norm() > 0.3) setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
+      face_pad(e);
       const double target = map_init_returning_ ? 0.0 : params_.map_init_sway_m;
       const double step = params_.map_init_speed_mps * dt;
       map_init_out_m_ += std::clamp(target - map_init_out_m_, -step, step);

@@ -212,6 +212,8 @@ class Mission {
   Eigen::Vector2d map_init_left_ = Eigen::Vector2d::UnitY();  ///< kInitMap: the sway's direction (unit, odom)
   double map_init_out_m_ = 0.0;      ///< kInitMap: the set-point's offset along the sway now, m
   bool map_init_returning_ = false;  ///< kInitMap: on the way back
+  /// Turns the set-point's yaw toward the pad (unless it is almost below, where the bearing is noise).
+  void face_pad(const EkfEstimate& e);
   /// Goes to kApproach: the set-point over the pad at the approach altitude.
   void start_approach(const EkfEstimate& e, TimeNs t);
 };
