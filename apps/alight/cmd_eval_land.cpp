@@ -53,19 +53,27 @@ int run_eval_land(const EvalLandArgs& a) {
     std::fprintf(stderr, "\r[%s%s] %d/%d  on pad %d  other %d", std::string(filled, '#').c_str(),
                  std::string(width - filled, '-').c_str(), done, total, ok, bad);
     if (a.verbose) {
-      std::fprintf(stderr, "\n  seed %llu: %s error %.3f m approach %.3f m (navigation %.3f m) %.1f s %s\n",
+      std::fprintf(stderr, "\n  seed %llu: %s error %.3f m approach %.3f m (navigation %.3f m; %.3f m when the pad "
+                   "left the view, %.2f m blind) %.1f s %s\n",
                    static_cast<unsigned long long>(run.seed), run.result.on_pad ? "on pad" : "NOT on pad",
                    run.result.final_error_m, run.result.approach_error_m, run.result.approach_estimate_error_m,
-                   run.result.duration_s,
+                   run.result.last_sighting_estimate_error_m, run.result.blind_distance_m, run.result.duration_s,
                    run.result.abort_reason.c_str());
+      if (!a.no_slam)
+        std::fprintf(stderr, "    SLAM: %d maps, %d landpad observations, %d landpad pairs\n",
+                     run.result.outcome.slam_stats.initialisations, run.result.outcome.slam_stats.landpad_observations,
+                     run.result.outcome.slam_stats.landpad_pairs);
       if (run.navdata_only)
-        std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m (navigation %.3f m) %s\n",
+        std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m (navigation %.3f m; %.3f m, %.2f m blind) %s\n",
                      run.navdata_only->on_pad ? "on pad" : "NOT on pad", run.navdata_only->final_error_m,
-                     run.navdata_only->approach_error_m, run.navdata_only->approach_estimate_error_m, run.navdata_only->abort_reason.c_str());
+                     run.navdata_only->approach_error_m, run.navdata_only->approach_estimate_error_m,
+                     run.navdata_only->last_sighting_estimate_error_m, run.navdata_only->blind_distance_m,
+                     run.navdata_only->abort_reason.c_str());
     }
     if (done == total) std::fprintf(stderr, "\n");
   };
   const EvalLandSummary s = eval_land(base, p, progress);
+  const auto optional_m = [](double v) { return v >= 0 ? nlohmann::json(round_to(v, 4)) : nlohmann::json(nullptr); };
   nlohmann::json aborts = nlohmann::json::array();
   for (const auto& r : s.per_run)
     if (r.result.aborted) aborts.push_back({{"seed", r.seed}, {"reason", r.result.abort_reason}});
@@ -85,6 +93,10 @@ int run_eval_land(const EvalLandArgs& a) {
                          s.approach_estimate_error_navdata_only_mean_m >= 0
                              ? nlohmann::json(round_to(s.approach_estimate_error_navdata_only_mean_m, 4))
                              : nlohmann::json(nullptr)},
+                        {"last_sighting_error_mean_m", round_to(s.last_sighting_error_mean_m, 4)},
+                        {"last_sighting_error_navdata_only_mean_m", optional_m(s.last_sighting_error_navdata_only_mean_m)},
+                        {"blind_distance_mean_m", round_to(s.blind_distance_mean_m, 3)},
+                        {"blind_distance_navdata_only_mean_m", optional_m(s.blind_distance_navdata_only_mean_m)},
                         {"success_rate_navdata_only",
                          s.success_rate_navdata_only >= 0 ? nlohmann::json(round_to(s.success_rate_navdata_only, 4))
                                                           : nlohmann::json(nullptr)},
@@ -120,6 +132,13 @@ int run_eval_land(const EvalLandArgs& a) {
                  "{:.1f} % (same seeds)\n",
                  100 * s.approach_error_navdata_only_mean_m, 100 * s.approach_estimate_error_navdata_only_mean_m,
                  100 * s.success_rate_navdata_only);
+    fmt::print("  where it comes from    navigation error {:.1f} cm when the pad left the forward view, then "
+               "{:.2f} m flown blind",
+               100 * s.last_sighting_error_mean_m, s.blind_distance_mean_m);
+    if (s.last_sighting_error_navdata_only_mean_m >= 0)
+      fmt::print(" (without SLAM: {:.1f} cm, {:.2f} m)", 100 * s.last_sighting_error_navdata_only_mean_m,
+                 s.blind_distance_navdata_only_mean_m);
+    fmt::print("\n");
     if (!a.no_slam)
       fmt::print("  SLAM                   {:.1f} % of forward frames fused, {:.1f} % lost, slowest frame {:.1f} ms\n",
                  100 * s.slam_fused_share, 100 * s.slam_lost_share, s.slam_max_ms);

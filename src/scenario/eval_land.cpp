@@ -141,6 +141,13 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
 
   std::vector<double> errors, approach, approach_navdata_only, perception_medians;
   std::vector<double> approach_estimate, approach_estimate_navdata_only;
+  std::vector<double> last_sighting, last_sighting_navdata_only, blind, blind_navdata_only;
+  auto add_sighting = [](const SimLandingResult& r, std::vector<double>& err, std::vector<double>& dist) {
+    if (r.last_sighting_estimate_error_m >= 0 && r.blind_distance_m >= 0) {
+      err.push_back(r.last_sighting_estimate_error_m);
+      dist.push_back(r.blind_distance_m);
+    }
+  };
   double time_sum = 0;
   int success = 0, success_navdata_only = 0;
   long slam_frames = 0, slam_fused = 0, slam_lost = 0;
@@ -151,7 +158,9 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
       if (r.navdata_only->approach_error_m >= 0) approach_navdata_only.push_back(r.navdata_only->approach_error_m);
       if (r.navdata_only->approach_estimate_error_m >= 0)
         approach_estimate_navdata_only.push_back(r.navdata_only->approach_estimate_error_m);
+      add_sighting(*r.navdata_only, last_sighting_navdata_only, blind_navdata_only);
     }
+    add_sighting(r.result, last_sighting, blind);
     slam_frames += res.outcome.slam_frames;
     slam_fused += res.outcome.slam_fused;
     slam_lost += res.outcome.slam_lost;
@@ -187,9 +196,13 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   }
   sum.approach_error_mean_m = mean(approach);
   sum.approach_estimate_error_mean_m = mean(approach_estimate);
+  sum.last_sighting_error_mean_m = mean(last_sighting);
+  sum.blind_distance_mean_m = mean(blind);
   if (baseline) {
     sum.approach_error_navdata_only_mean_m = mean(approach_navdata_only);
     sum.approach_estimate_error_navdata_only_mean_m = mean(approach_estimate_navdata_only);
+    sum.last_sighting_error_navdata_only_mean_m = mean(last_sighting_navdata_only);
+    sum.blind_distance_navdata_only_mean_m = mean(blind_navdata_only);
     sum.success_rate_navdata_only = p.runs > 0 ? static_cast<double>(success_navdata_only) / p.runs : 0.0;
   }
   if (slam_frames > 0) {

@@ -66,14 +66,27 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
       result.approach_error_m = bottom_camera_pad_error(sim, scene);
     if (observer.on_transition) observer.on_transition(tr);
   };
+  // The navigation error of a cycle: the estimate and the truth at the same time. The estimator's
+  // world frame is the drone's at the start (its position and heading).
+  auto navigation_error = [&](const CycleRecord& rec) {
+    const Eigen::Vector3d true_rel = scene.pad->T_world_pad.translation() - sim.truth().p_world_m;
+    const Eigen::Vector3d est_rel =
+        Eigen::AngleAxisd(sp.start.attitude_rad.yaw, Eigen::Vector3d::UnitZ()) * rec.estimate_now.pad_rel_world();
+    return (est_rel - true_rel).head<2>().norm();
+  };
+  Eigen::Vector2d last_sighting_p_world_m = Eigen::Vector2d::Zero();
   runner.on_cycle = [&](const CycleRecord& rec) {
+    const bool approaching = rec.state == MissionState::kTurnToPad || rec.state == MissionState::kInitMap ||
+                             rec.state == MissionState::kApproach;
+    if (approaching && rec.sightings > 0) {
+      result.last_sighting_estimate_error_m = navigation_error(rec);
+      last_sighting_p_world_m = sim.truth().p_world_m.head<2>();
+    }
     if (rec.state == MissionState::kSwitchToBottom && result.approach_estimate_error_m < 0) {
-      // The first cycle after the approach ended: the estimate and the truth at the same time. The
-      // estimator's world frame is the drone's at the start (its position and heading).
-      const Eigen::Vector3d true_rel = scene.pad->T_world_pad.translation() - sim.truth().p_world_m;
-      const Eigen::Vector3d est_rel =
-          Eigen::AngleAxisd(sp.start.attitude_rad.yaw, Eigen::Vector3d::UnitZ()) * rec.estimate_now.pad_rel_world();
-      result.approach_estimate_error_m = (est_rel - true_rel).head<2>().norm();
+      // The first cycle after the approach ended.
+      result.approach_estimate_error_m = navigation_error(rec);
+      if (result.last_sighting_estimate_error_m >= 0)
+        result.blind_distance_m = (sim.truth().p_world_m.head<2>() - last_sighting_p_world_m).norm();
     }
     if (observer.on_cycle) observer.on_cycle({rec.t_ns, sim.truth(), rec});
   };

@@ -35,6 +35,12 @@ TEST(SimLanding, PaperSetupLandsOnThePad) {
   EXPECT_GE(r.approach_error_m, 0.0);
   EXPECT_GE(r.approach_estimate_error_m, 0.0);
   EXPECT_LT(r.approach_estimate_error_m, 0.05);
+  // The pad left the forward view on the way (the camera looks ahead, the target is above the
+  // pad), well after the start 1.2 m away and before the target.
+  EXPECT_GE(r.last_sighting_estimate_error_m, 0.0);
+  EXPECT_LT(r.last_sighting_estimate_error_m, 0.05);
+  EXPECT_GT(r.blind_distance_m, 0.2);
+  EXPECT_LT(r.blind_distance_m, 1.2);
   // (The 30 ms deadline is wall-clock: measured by `alight eval land`, not asserted here.)
   EXPECT_GT(r.outcome.cycles, 100);
 }

@@ -53,6 +53,10 @@ struct EvalLandSummary {
   double approach_error_navdata_only_mean_m = -1;
   /// The navigation part of it (SimLandingResult::approach_estimate_error_m), with and without SLAM.
   double approach_estimate_error_mean_m = 0, approach_estimate_error_navdata_only_mean_m = -1;
+  /// Where that error comes from: the navigation error when the pad left the forward view, and the
+  /// distance flown blind after it (SimLandingResult::last_sighting_estimate_error_m, blind_distance_m).
+  double last_sighting_error_mean_m = 0, last_sighting_error_navdata_only_mean_m = -1;
+  double blind_distance_mean_m = 0, blind_distance_navdata_only_mean_m = -1;
   double success_rate_navdata_only = -1;
   double time_to_land_mean_s = 0;
   /// SLAM over all flights (with it on): share of forward frames fused, lost, slowest frame.

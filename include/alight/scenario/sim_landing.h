@@ -45,6 +45,11 @@ struct SimLandingResult {
   /// pad relative to the drone's body, minus the true one (world axes), m. approach_error_m is this
   /// plus where the controller had brought the drone (within the approach tolerance of the target).
   double approach_estimate_error_m = -1;
+  /// The same navigation error at the last cycle of the approach that fused a front-camera pad
+  /// sighting, m: what the estimate knew when the pad left the view (the part dead reckoning starts from).
+  double last_sighting_estimate_error_m = -1;
+  /// How far the drone flew (horizontally, true positions) from that cycle to the end of the approach, m.
+  double blind_distance_m = -1;
   double final_error_m = -1;     ///< the same at the end of the run, whatever happened
   double duration_s = 0;
   bool touched_down_off_pad = false;  ///< on the ground but not on the pad
