@@ -238,7 +238,10 @@ int run_eval(const EvalArgs& a) {
                           {"miss", eval::to_string(r.miss)},
                           {"miss_ellipse_rank", r.miss_ellipse_rank},
                           {"miss_match_score", round_to(r.miss_match_score, 4)},
-                          {"total_ms", round_to(r.timing.total_ms, 3)}};
+                          {"total_ms", round_to(r.timing.total_ms, 3)},
+                          {"blur_px", round_to(r.view.degradation.blur_length_px, 2)},
+                          {"noise_sigma", round_to(r.view.degradation.noise_sigma, 2)},
+                          {"jpeg_quality", r.view.degradation.jpeg_quality}};
       if (r.detected)
         j["errors"] = {{"distance_rel", round_to(r.errors.distance_rel, 6)},
                        {"normal_deg", round_to(r.errors.normal_deg, 4)},
