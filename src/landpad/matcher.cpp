@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 
 #include "alight/core/landpad_design.h"
 #include "alight/core/pad_yaw.h"
@@ -66,10 +65,6 @@ std::string LandpadMatchParams::validate() const {
     return "refine_range_deg must be in [0, 45]";
   if (!(refine_min_grey_ncc >= -1.0 && refine_min_grey_ncc <= 1.0))
     return "refine_min_grey_ncc must be in [-1, 1]";
-  if (!(image_check_below_px >= 0.0 && image_check_below_px <= 40.0))
-    return "image_check_below_px must be in [0, 40]";
-  for (const double l : image_blur_lengths_px)
-    if (!(l >= 0.0 && l <= 12.0)) return "image_blur_lengths_px must be in [0, 12]";
   return {};
 }
 
@@ -114,30 +109,6 @@ LandpadMatcher::LandpadMatcher(const LandpadMatchParams& params) : params_(param
     ss += d * d;
   }
   ref_norm_inner_ = std::sqrt(ss);
-  // The image-domain check's kernels: the identity, and antialiased line segments (linear
-  // motion blur) of each length at 0, 30, ..., 150 deg, normalised to sum 1.
-  image_kernels_.push_back(cv::Mat::ones(1, 1, CV_32FC1));
-  for (const double len : params_.image_blur_lengths_px) {
-    if (!(len > 1.0)) continue;
-    const int half = static_cast<int>(std::ceil(0.5 * len)) + 1;
-    for (int k = 0; k < 6; ++k) {
-      cv::Mat ker = cv::Mat::zeros(2 * half + 1, 2 * half + 1, CV_32FC1);
-      const double a = deg2rad(30.0 * k);
-      const int steps = static_cast<int>(std::ceil(8.0 * len));
-      for (int i = 0; i <= steps; ++i) {
-        const double t = (static_cast<double>(i) / steps - 0.5) * len;
-        const double x = half + t * std::cos(a), y = half + t * std::sin(a);
-        const int x0 = static_cast<int>(std::floor(x)), y0 = static_cast<int>(std::floor(y));
-        const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
-        ker.at<float>(y0, x0) += (1 - fx) * (1 - fy);
-        ker.at<float>(y0, x0 + 1) += fx * (1 - fy);
-        ker.at<float>(y0 + 1, x0) += (1 - fx) * fy;
-        ker.at<float>(y0 + 1, x0 + 1) += fx * fy;
-      }
-      ker /= cv::sum(ker)[0];
-      image_kernels_.push_back(ker);
-    }
-  }
   for (const size_t stride : {1, 2, 4}) {
     auto& rs = ref_sums_[stride == 1 ? 0 : stride == 2 ? 1 : 2];
     rs = {0.0, 0.0, 0.0};
@@ -484,163 +455,10 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
       best_yaw = yaw0_deg + 90.0 * hyp;
     }
   }
-  // Step 6 (not in the paper): small candidates that the patch rejects are compared with the
-  // reference as the image sees it (LandpadMatchParams::image_check_below_px).
-  if (best_score < params_.min_score && params_.image_check_below_px > 0.0) {
-    // The image extent of r along the pad's shortest direction: the smaller singular value of
-    // the homography's Jacobian at the pad centre (rectified px per unit of r).
-    Eigen::Matrix2d J;
-    J.col(0) = (H.col(0).head<2>() * qc.z() - qc.head<2>() * H(2, 0)) / (qc.z() * qc.z());
-    J.col(1) = (H.col(1).head<2>() * qc.z() - qc.head<2>() * H(2, 1)) / (qc.z() * qc.z());
-    const double tr = J.squaredNorm(), det = std::abs(J.determinant());
-    const double minor_px = std::sqrt(std::max(0.0, 0.5 * tr - std::sqrt(std::max(0.0, 0.25 * tr * tr - det * det))));
-    if (minor_px < params_.image_check_below_px) {
-      double yaw = best_yaw;
-      const double s_img = image_domain_score(image, H, {best_yaw, best_yaw + 90.0}, &yaw);
-      if (s_img >= params_.image_min_score && s_img > best_score) {
-        best_score = s_img;
-        best_yaw = yaw;
-      }
-    }
-  }
   out.score = std::clamp(best_score, -1.0, 1.0);
   out.R_cam_pad = rotation_from_normal_and_yaw(pose.n_in_cam, deg2rad(best_yaw), forward_in_cam);
   out.yaw_deg = pad_yaw_deg(out.R_cam_pad, forward_in_cam);
   return out;
-}
-
-double LandpadMatcher::image_domain_score(const PadImage& image, const Eigen::Matrix3d& H,
-                                          const std::array<double, 2>& yaws_deg,
-                                          double* best_yaw_deg) const {
-  const cv::Mat& g = image.gray;
-  constexpr double kExtent = 1.3;  // units of r: inside the white square (side 2.5) all round
-  constexpr int kMaxPixels = 64 * 64;
-  // The candidate's pixels: the box of the circle of radius kExtent r in the (raw) image.
-  auto to_image = [&](const Eigen::Vector3d& q, Eigen::Vector2d* px) {
-    if (!(q.z() > 0.0)) return false;
-    *px = q.head<2>() / q.z();
-    if (image.rectifier != nullptr) *px = image.rectifier->unrectify_point(*px);
-    return true;
-  };
-  double u0 = 1e18, v0 = 1e18, u1 = -1e18, v1 = -1e18;
-  for (int k = 0; k < 32; ++k) {
-    const double t = 2.0 * kPi * k / 32;
-    Eigen::Vector2d px;
-    if (!to_image(H * Eigen::Vector3d(kExtent * std::cos(t), kExtent * std::sin(t), 1.0), &px))
-      return -2.0;
-    u0 = std::min(u0, px.x()), v0 = std::min(v0, px.y());
-    u1 = std::max(u1, px.x()), v1 = std::max(v1, px.y());
-  }
-  if (!(u0 >= 0.0 && v0 >= 0.0 && u1 <= g.cols - 1.0 && v1 <= g.rows - 1.0)) return -2.0;
-  const int x0 = static_cast<int>(std::floor(u0)), y0 = static_cast<int>(std::floor(v0));
-  const int w = static_cast<int>(std::ceil(u1)) - x0 + 1, h = static_cast<int>(std::ceil(v1)) - y0 + 1;
-  if (w < 3 || h < 3 || w * h > kMaxPixels) return -2.0;
-  // Image pixel -> pad point (units of r): rectified position (the rectifier's table), then the
-  // inverse homography; the 4x4 samples of a pixel's footprint are offset from its centre by
-  // the map's Jacobian at the candidate's centre (the map is smooth over the small box).
-  const Eigen::Matrix3d Hinv = H.inverse();
-  const cv::Mat* table = image.rectifier != nullptr ? &image.rectifier->point_map() : nullptr;
-  auto to_pad = [&](double u, double v) -> Eigen::Vector2d {
-    Eigen::Vector3d r(u, v, 1.0);
-    if (table != nullptr) {
-      const Eigen::Vector2d q = image.rectifier->rectify_point({u, v});
-      r = Eigen::Vector3d(q.x(), q.y(), 1.0);
-    }
-    const Eigen::Vector3d p = Hinv * r;
-    return p.head<2>() / p.z();
-  };
-  const double uc = 0.5 * (u0 + u1), vc = 0.5 * (v0 + v1);
-  Eigen::Matrix2d Jp;  // pad units per image px at the box centre
-  Jp.col(0) = 0.5 * (to_pad(uc + 1.0, vc) - to_pad(uc - 1.0, vc));
-  Jp.col(1) = 0.5 * (to_pad(uc, vc + 1.0) - to_pad(uc, vc - 1.0));
-  constexpr int kSs = 4;
-  std::array<Eigen::Vector2d, kSs * kSs> offsets;
-  for (int i = 0; i < kSs; ++i)
-    for (int j = 0; j < kSs; ++j)
-      offsets[i * kSs + j] = Jp * Eigen::Vector2d((j + 0.5) / kSs - 0.5, (i + 0.5) / kSs - 0.5);
-  thread_local std::vector<Eigen::Vector2d> centres;
-  thread_local std::vector<int> disc;  // box pixels inside inner_radius_r
-  centres.resize(static_cast<size_t>(w) * h);
-  disc.clear();
-  const double inner2 = params_.inner_radius_r * params_.inner_radius_r;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      Eigen::Vector2d p;
-      if (table != nullptr) {
-        const cv::Vec2f q = table->at<cv::Vec2f>(y0 + y, x0 + x);
-        const Eigen::Vector3d ph = Hinv * Eigen::Vector3d(q[0], q[1], 1.0);
-        p = ph.head<2>() / ph.z();
-      } else {
-        p = to_pad(x0 + x, y0 + y);
-      }
-      centres[static_cast<size_t>(y) * w + x] = p;
-      if (p.squaredNorm() <= inner2) disc.push_back(y * w + x);
-    }
-  }
-  if (disc.size() < 12) return -2.0;
-  // The observed pixels over the disc, centred.
-  thread_local std::vector<float> obs;
-  obs.resize(disc.size());
-  double mean_obs = 0.0;
-  for (size_t m = 0; m < disc.size(); ++m) {
-    obs[m] = g.at<uchar>(y0 + disc[m] / w, x0 + disc[m] % w);
-    mean_obs += obs[m];
-  }
-  mean_obs /= double(disc.size());
-  double var_obs = 0.0;
-  for (float& v : obs) {
-    v -= static_cast<float>(mean_obs);
-    var_obs += double(v) * v;
-  }
-  if (!(var_obs > 1e-6)) return -2.0;
-  double best = -2.0;
-  cv::Mat tmpl(h, w, CV_32FC1), blurred;
-  for (const double yaw : yaws_deg) {
-    // The reference (1 = black) rendered into the box: pad point p of the patch is reference
-    // point R(-yaw) p. Outside kExtent r: white (the quiet zone).
-    const double c = std::cos(deg2rad(yaw)), s = std::sin(deg2rad(yaw));
-    const float inv_n = 1.0f / (kSs * kSs);
-    const double ext2 = kExtent * kExtent;
-    for (int y = 0; y < h; ++y) {
-      float* row = tmpl.ptr<float>(y);
-      for (int x = 0; x < w; ++x) {
-        const Eigen::Vector2d& p = centres[static_cast<size_t>(y) * w + x];
-        if (p.squaredNorm() > ext2) {
-          row[x] = 0.0f;
-          continue;
-        }
-        int black = 0;
-        for (const Eigen::Vector2d& o : offsets) {
-          const double px = p.x() + o.x(), py = p.y() + o.y();
-          black += landpad_design::is_black(c * px + s * py, -s * px + c * py) ? 1 : 0;
-        }
-        row[x] = static_cast<float>(black) * inv_n;
-      }
-    }
-    for (const cv::Mat& ker : image_kernels_) {
-      const cv::Mat* t = &tmpl;
-      if (ker.total() > 1) {
-        cv::filter2D(tmpl, blurred, CV_32F, ker, cv::Point(-1, -1), 0, cv::BORDER_REPLICATE);
-        t = &blurred;
-      }
-      double st = 0.0, stt = 0.0, sto = 0.0;
-      for (size_t m = 0; m < disc.size(); ++m) {
-        const double v = t->ptr<float>()[disc[m]];
-        st += v;
-        stt += v * v;
-        sto += v * obs[m];
-      }
-      const double n = double(disc.size());
-      const double var_t = stt - st * st / n;
-      if (!(var_t > 1e-9)) continue;
-      const double score = -sto / std::sqrt(var_t * var_obs);  // obs is centred; 1 = black
-      if (score > best) {
-        best = score;
-        *best_yaw_deg = yaw;
-      }
-    }
-  }
-  return best;
 }
 
 LandpadMatch LandpadMatcher::match(const PadImage& image, const Eigen::Matrix3d& K_rect,

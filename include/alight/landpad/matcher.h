@@ -48,24 +48,6 @@ struct LandpadMatchParams {
   /// below it the candidate is no landpad (its binary score, still computed at the coarse angle,
   /// stays far under min_score), and the fine angle would only refine the yaw of a non-pad.
   double refine_min_grey_ncc = 0.3;
-  /// Image-domain check (not in the paper) for small candidates: when the image extent of r
-  /// along the pad's shortest direction (about the ellipse's minor semi-axis b) is below this,
-  /// and the patch's binary NCC is below min_score, the candidate is verified again in the image
-  /// itself: the reference is rendered into the candidate's pixels through the solution's
-  /// homography (each pixel the mean of 4x4 samples of its footprint, so the reference is
-  /// degraded by the same pixel integration as the image), blurred by each kernel of a small
-  /// set (none, and linear motion of image_blur_lengths_px at 6 directions 30 deg apart), and
-  /// correlated (grey-level NCC over the disc of inner_radius_r) with the raw pixels, with no
-  /// resampling of the image. The best NCC over the kernels and the patch's two yaw hypotheses
-  /// is the candidate's score when it is higher and reaches image_min_score. A few image
-  /// pixels across a thin, blurred H are too few for the 64 px patch's Otsu binarisation, but
-  /// not for a comparison with what the pad looks like at that scale. px; 0 disables.
-  double image_check_below_px = 10.0;
-  /// The image-domain NCC a candidate needs: eval detect --n 1500 --seed 1 gave 88 false
-  /// detections at 0.6 and none at 0.75 (the best image-domain NCC on a pad-less frame: 0.725).
-  double image_min_score = 0.75;
-  /// Motion-blur lengths of the image-domain check's kernels, px (0 entries are ignored).
-  std::array<double, 2> image_blur_lengths_px = {2.5, 4.5};
   /// Error message if inconsistent, empty if valid.
   std::string validate() const;
 };
@@ -115,12 +97,6 @@ class LandpadMatcher {
  private:
   SolutionMatch match_solution(const PadImage& image, const Eigen::Matrix3d& K_rect,
                                const CirclePose& pose, const Eigen::Vector3d& forward_in_cam) const;
-  /// The image-domain check (LandpadMatchParams::image_check_below_px) of the candidate whose
-  /// pad-to-image homography (pad units of r to rectified pixels) is H, at the patch yaws
-  /// yaws_deg (reference point p at patch point R(yaw) p): the best NCC, -2 if the candidate
-  /// could not be checked; *best_yaw_deg receives its yaw.
-  double image_domain_score(const PadImage& image, const Eigen::Matrix3d& H,
-                            const std::array<double, 2>& yaws_deg, double* best_yaw_deg) const;
 
   LandpadMatchParams params_;
   cv::Mat reference_;  ///< patch_size^2, 1 = black
@@ -134,8 +110,6 @@ class LandpadMatcher {
   double ref_norm_inner_ = 0.0;            ///< sqrt(sum of squares) of the above
   /// Count, sum and sum of squares of ref_centered_inner_ over every 1st, 2nd, 4th element.
   std::array<std::array<double, 3>, 3> ref_sums_{};
-  /// The image-domain check's blur kernels (CV_32FC1, odd sizes, sum 1), the identity first.
-  std::vector<cv::Mat> image_kernels_;
 };
 
 }  // namespace alight
