@@ -83,6 +83,8 @@ nlohmann::json summary_json(const eval::Summary& s, const EvalArgs& a) {
   nlohmann::json causes = nlohmann::json::object();
   for (const auto& [k, n] : s.miss_causes) causes[k] = n;
   j["miss_causes"] = causes;
+  j["no_ellipse_true_ring_verified"] = s.no_ellipse_true_ring_verified;
+  j["no_ellipse_true_ring_verified_b_5_8"] = s.no_ellipse_true_ring_verified_b_5_8;
   j["by_minor_axis"] = nlohmann::json::array();
   for (const auto& b : s.by_minor_axis) j["by_minor_axis"].push_back(bin_json(b));
   j["by_view_angle"] = nlohmann::json::array();
@@ -153,6 +155,10 @@ void print_summary(const eval::Summary& s, const EvalArgs& a, double seconds, bo
   for (const auto& [k, n] : s.miss_causes) causes += fmt::format(" {} {},", k, n);
   if (!causes.empty()) causes.pop_back();
   fmt::print("  misses by stage:{}\n", causes.empty() ? " none" : causes);
+  fmt::print(
+      "  no_ellipse misses the matcher verifies on the true ring ellipse: {} (5 <= b < 8 & view "
+      "<= 80: {})\n",
+      s.no_ellipse_true_ring_verified, s.no_ellipse_true_ring_verified_b_5_8);
   fmt::print(
       "  detector time per frame: median {:.2f} ms, p95 {:.2f} ms (2 threads share the cores)\n",
       s.total_ms_median, s.total_ms_p95);
@@ -238,6 +244,8 @@ int run_eval(const EvalArgs& a) {
                           {"miss", eval::to_string(r.miss)},
                           {"miss_ellipse_rank", r.miss_ellipse_rank},
                           {"miss_match_score", round_to(r.miss_match_score, 4)},
+                          {"miss_true_ring_score", round_to(r.miss_true_ring_score, 4)},
+                          {"miss_true_ring_verified", r.miss_true_ring_verified},
                           {"total_ms", round_to(r.timing.total_ms, 3)},
                           {"blur_px", round_to(r.view.degradation.blur_length_px, 2)},
                           {"noise_sigma", round_to(r.view.degradation.noise_sigma, 2)},

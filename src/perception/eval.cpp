@@ -462,8 +462,22 @@ struct Worker {
         break;
       }
     }
+    const bool whole = config.detector.rectify_mode == RectifyMode::kWholeImage;
+    cv::Mat gray = img, rect;
+    if (whole) det.rectifier().rectify_image(img, rect);
+    const PadImage pi{whole ? rect : gray, whole ? nullptr : &det.rectifier()};
+    const Eigen::Vector3d forward = forward_in_camera(fr.view.camera);
     if (fr.miss_ellipse_rank < 0) {
       fr.miss = MissCause::kNoEllipse;
+      // Would the matcher verify the pad on its true outer ring?
+      std::vector<CirclePose> sols =
+          conic_pose(project_circle(K_rect, R, truth.center_cam_m, r), K_rect, r);
+      for (auto& s : sols) s.radius_m = config.detector.pad_radius_m;
+      if (!sols.empty()) {
+        const LandpadMatch m = matcher.match(pi, K_rect, sols, forward);
+        fr.miss_true_ring_score = m.score;
+        fr.miss_true_ring_verified = m.is_landpad;
+      }
       if (config.diagnose_small && te.b >= 5.0 && te.b < 8.0 && outer)
         diagnose_small(fr, img, det, *outer, inner);
       return;
@@ -481,11 +495,7 @@ struct Worker {
       fr.miss = MissCause::kOther;
       return;
     }
-    const bool whole = config.detector.rectify_mode == RectifyMode::kWholeImage;
-    cv::Mat gray = img, rect;
-    if (whole) det.rectifier().rectify_image(img, rect);
-    const PadImage pi{whole ? rect : gray, whole ? nullptr : &det.rectifier()};
-    const LandpadMatch m = matcher.match(pi, K_rect, sols, forward_in_camera(fr.view.camera));
+    const LandpadMatch m = matcher.match(pi, K_rect, sols, forward);
     fr.miss_match_score = m.score;
     if (!m.is_landpad) {
       fr.miss = MissCause::kMatcher;
@@ -760,6 +770,10 @@ Summary summarize(const std::vector<FrameResult>& frames) {
     }
     if (!f.detected) {
       add_cause(to_string(f.miss));
+      if (f.miss == MissCause::kNoEllipse && f.miss_true_ring_verified) {
+        ++s.no_ellipse_true_ring_verified;
+        s.no_ellipse_true_ring_verified_b_5_8 += in_view && f.minor_px >= 5.0 && f.minor_px < 8.0;
+      }
       continue;
     }
     ++s.detected;

@@ -101,5 +101,17 @@ TEST(Summary, CountsFalseFramesAndRecallDomain) {
   EXPECT_EQ(s.by_minor_axis[2].frames, 2);
 }
 
+TEST(Summary, CountsNoEllipseMissesVerifiedOnTheTrueRing) {
+  std::vector<FrameResult> f(4);
+  for (auto& r : f) r.rendered = true, r.pad_visible = true, r.view_angle_deg = 70;
+  f[0].minor_px = 6, f[0].miss = MissCause::kNoEllipse, f[0].miss_true_ring_verified = true;
+  f[1].minor_px = 6, f[1].miss = MissCause::kNoEllipse;  // the matcher rejects it there too
+  f[2].minor_px = 12, f[2].miss = MissCause::kNoEllipse, f[2].miss_true_ring_verified = true;
+  f[3].minor_px = 6, f[3].detected = true, f[3].miss_true_ring_verified = true;  // not a miss
+  const Summary s = summarize(f);
+  EXPECT_EQ(s.no_ellipse_true_ring_verified, 2);
+  EXPECT_EQ(s.no_ellipse_true_ring_verified_b_5_8, 1);
+}
+
 }  // namespace
 }  // namespace alight::eval

@@ -149,6 +149,11 @@ struct FrameResult {
   MissCause miss = MissCause::kNone;
   double miss_match_score = -2;  ///< best NCC of the ring's ellipse for kMatcher / kImplausible
   int miss_ellipse_rank = -1;    ///< index of the ring's ellipse among the frame's ellipses
+  /// kNoEllipse: the matcher's best NCC on the true outer ring's ellipse (rectified, from the
+  /// truth's pose), -2 if not computed, and whether it verifies the pad there: a miss it verifies
+  /// is the ellipse stage's alone (proposal or fit), one it rejects needs the matcher as well.
+  double miss_true_ring_score = -2;
+  bool miss_true_ring_verified = false;
   DetectTiming timing;
 };
 
@@ -213,6 +218,9 @@ struct Summary {
   int wrong_normal = 0;  ///< matched detections with a normal error above 10 deg
   int inner_edge = 0;    ///< matched detections from the ring's inner edge
   std::vector<std::pair<std::string, int>> miss_causes;
+  /// kNoEllipse misses that the matcher verifies on the true ring ellipse
+  /// (FrameResult::miss_true_ring_verified): all, and those with 5 <= b < 8 px, view <= 80 deg.
+  int no_ellipse_true_ring_verified = 0, no_ellipse_true_ring_verified_b_5_8 = 0;
   std::vector<Bin> by_minor_axis, by_view_angle;
   std::vector<Target> targets;
   double total_ms_median = 0, total_ms_p95 = 0;
