@@ -109,7 +109,16 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 // second pass on the true region finds 17 (2x) / 8 (3x) of 60 misses without an ellipse; most of
 // the rest are motion-blurred by > 3 px, and the second pass's Canny floor divided by k, a lower
 // noise factor or low ratio, blur sigma 1.4-2 and 3x upsampling found no more (eval detect
-// --n 600). Run with --gtest_also_run_disabled_tests.
+// --n 600). Session 7, seed 1, 5-8 px, view <= 80 deg (51 misses, all forward camera at views
+// of 67-80 deg): 41 without an ellipse, 10 rejected. On the true ring ellipse the matcher
+// verifies 29 of the 41 (eval detect's no_ellipse_true_ring_verified); an image-domain check
+// (reference rendered into the pixels, 13 blur kernels; commit "image-domain check", reverted)
+// 8 more, but it gains no recall on the fitted ellipses and costs 0.5 ms. Also without effect:
+// relaxed Canny / validation in the pad-keyed regions, 8 or 16 of them. Oracle experiments (not
+// kept): Wiener deconvolution with the true motion kernel lets the second pass find 15 of the 31
+// blurred misses in the true region (3 without); maximising the matcher's NCC over the ellipse
+// from the true one off by 15 % in a and b recovers an ellipse within tolerance in 26 of 41.
+// Run with --gtest_also_run_disabled_tests.
 TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
   std::string missed;
   EXPECT_GE(small_pad_hits(PadDetectorParams{}, &missed), 14) << "of 15; missed:" << missed;
