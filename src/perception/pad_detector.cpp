@@ -1,6 +1,7 @@
 #include "alight/perception/pad_detector.h"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
@@ -44,10 +45,64 @@ float sample_bilinear(const cv::Mat& img, double x, double y) {
 
 }  // namespace
 
+std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
+                                                          const PadImage& image,
+                                                          const Eigen::Matrix3d& K_rect,
+                                                          const Ellipse& start, double radius_used_m,
+                                                          double pad_radius_m,
+                                                          const Eigen::Vector3d& forward_in_cam) {
+  auto score = [&](const Ellipse& e, RefinedCandidate* out) {
+    std::vector<CirclePose> sols = conic_pose(e.conic(), K_rect, radius_used_m);
+    for (auto& s : sols) s.radius_m = pad_radius_m;  // the matcher works in units of r
+    if (sols.empty()) return -2.0;
+    LandpadMatch m = matcher.match(image, K_rect, sols, forward_in_cam);
+    const double sc = m.best_solution >= 0 ? m.score : -2.0;
+    if (out) *out = {e, std::move(sols), std::move(m)};
+    return sc;
+  };
+  Ellipse best = start;
+  double best_score = score(start, nullptr);
+  // Coordinate ascent: each parameter in turn, one step up or down (the first that improves),
+  // three rounds with the steps halved after each; the ellipse stays within the bounds.
+  std::array<double, 5> step = {1.0, 1.0, 0.08, 0.08, deg2rad(3.0)};  // px, px, rel, rel, rad
+  bool moved = false;
+  for (int round = 0; round < 3; ++round) {
+    for (int k = 0; k < 5; ++k) {
+      for (const double sign : {1.0, -1.0}) {
+        Ellipse e = best;
+        if (k == 0) e.cx += sign * step[0];
+        if (k == 1) e.cy += sign * step[1];
+        if (k == 2) e.a *= 1.0 + sign * step[2];
+        if (k == 3) e.b *= 1.0 + sign * step[3];
+        if (k == 4) e.theta += sign * step[4];
+        if (e.b > e.a || std::hypot(e.cx - start.cx, e.cy - start.cy) > 2.0 ||
+            std::abs(e.a / start.a - 1.0) > 0.2 || std::abs(e.b / start.b - 1.0) > 0.2)
+          continue;
+        const double sc = score(e, nullptr);
+        if (sc > best_score) {
+          best_score = sc;
+          best = e;
+          moved = true;
+          break;
+        }
+      }
+    }
+    for (double& x : step) x *= 0.5;
+  }
+  if (!moved) return std::nullopt;
+  RefinedCandidate out;
+  score(best, &out);
+  return out;
+}
+
 std::string PadDetectorParams::validate() const {
   if (!(pad_radius_m > 0)) return "pad radius must be positive";
   if (max_candidates < 1) return "max_candidates must be at least 1";
   if (!(max_distance_m > 0)) return "max_distance_m must be positive";
+  if (refine_rejected_max < 0) return "refine_rejected_max must be >= 0";
+  if (!(refine_rejected_below_b_px >= 0)) return "refine_rejected_below_b_px must be >= 0";
+  if (!(refine_rejected_min_score >= -1 && refine_rejected_min_score <= 1))
+    return "refine_rejected_min_score must be in [-1, 1]";
   if (auto e = ellipse.validate(); !e.empty()) return e;
   if (auto e = match.validate(); !e.empty()) return e;
   if (auto e = disambiguation.validate(); !e.empty()) return e;
@@ -121,6 +176,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   double match_ms = 0, pose_ms = 0;
   // The ellipses already matched (the first pass's best): the second pass's list holds them too.
   std::vector<Ellipse> tried;
+  int refined = 0;
   auto same = [](const Ellipse& x, const Ellipse& y) {
     return x.cx == y.cx && x.cy == y.cy && x.a == y.a && x.b == y.b && x.theta == y.theta;
   };
@@ -128,7 +184,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   auto match_candidates = [&] {
     const int n_try = std::min<int>(params_.max_candidates, static_cast<int>(ellipses_.size()));
     for (int i = 0; i < n_try; ++i) {
-      const Ellipse& el = ellipses_[i];
+      Ellipse el = ellipses_[i];
       if (std::any_of(tried.begin(), tried.end(), [&](const Ellipse& o) { return same(o, el); })) continue;
       tried.push_back(el);
       // The ring's other edge (or a duplicate) of a pad already verified from its outer edge: the
@@ -165,7 +221,27 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
       // counts as evidence: at oblique views both homographies show it).
       auto tm = Clock::now();
-      const LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
+      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
+      // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
+      // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
+      if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&
+          match.score >= params_.refine_rejected_min_score && refined < params_.refine_rejected_max) {
+        ++refined;
+        if (auto rc = refine_candidate_by_match(matcher_, pad_image, K_rect, el, radius_used,
+                                                params_.pad_radius_m, forward);
+            rc && rc->match.is_landpad) {
+          std::vector<RankedPose> rk = rank_poses(rc->solutions, up, params_.disambiguation);
+          bool ok = false;
+          for (const RankedPose& r : rk)
+            ok |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
+          if (ok) {
+            el = rc->ellipse;
+            solutions = std::move(rc->solutions);
+            ranked = std::move(rk);
+            match = std::move(rc->match);
+          }
+        }
+      }
       match_ms += ms_since(tm);
       if (!match.is_landpad) continue;
       auto solution_match = [&](int solution_index) { return match.per_solution[solution_index]; };

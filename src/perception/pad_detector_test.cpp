@@ -146,6 +146,52 @@ TEST(PadDetectorCascade, SecondPassRunsOnlyWithoutAVerifiedPad) {
   EXPECT_TRUE(e.second_pass);
 }
 
+// Refinement by the matcher: a small pad's ellipse off by 18 % in b, 12 % in a and 1.8 px (thin rings are
+// often misfitted at b of 5-8 px) is rejected by the matcher; refined, it is verified and within the
+// eval's tolerance of the true circle. The distractors' true ellipses, equally off, stay rejected.
+TEST(RefineCandidateByMatch, RecoversAMisfitSmallPadAndKeepsRejectingDistractors) {
+  const CameraInfo cam = small_camera();
+  const Eigen::Matrix3d K = cam.K();
+  const LandpadMatcher matcher;
+  const Eigen::Vector3d forward = forward_in_camera(CameraId::kFront);
+  auto misfit = [](const EllipseGeometry& g) {
+    Ellipse e;
+    e.cx = g.cx + 1.5, e.cy = g.cy - 1.0, e.a = 0.88 * g.a, e.b = 1.18 * g.b, e.theta = g.theta + 0.05;
+    return e;
+  };
+  auto match_of = [&](const cv::Mat& img, const Ellipse& e) {
+    std::vector<CirclePose> sols = conic_pose(e.conic(), K, 0.135);
+    return matcher.match({img, nullptr}, K, sols, forward);
+  };
+  int recovered = 0, rejected_before = 0;
+  for (const double yaw : {0.0, 35.0, 70.0, 105.0}) {
+    const View v = floor_view(3.0, 0.75, 0.0, yaw);
+    EllipseGeometry truth;
+    const cv::Mat img = render_view(cam, v, test::design_landpad, unsigned(7 + yaw), &truth);
+    ASSERT_LT(truth.b, 8.0);
+    const Ellipse start = misfit(truth);
+    if (match_of(img, start).is_landpad) continue;  // this one needs no refinement
+    ++rejected_before;
+    const auto rc = refine_candidate_by_match(matcher, {img, nullptr}, K, start, 0.135, 0.135, forward);
+    if (!rc || !rc->match.is_landpad) continue;
+    const EllipseGeometry g{rc->ellipse.cx, rc->ellipse.cy, rc->ellipse.a, rc->ellipse.b, rc->ellipse.theta};
+    EXPECT_TRUE(eval::ellipse_matches(truth, g)) << yaw;
+    EXPECT_LT(std::abs(g.b - truth.b), std::abs(start.b - truth.b)) << yaw;
+    ++recovered;
+  }
+  ASSERT_GE(rejected_before, 2) << "the misfit should make the matcher reject most views";
+  EXPECT_GE(recovered, rejected_before - 1);
+  for (const auto& [name, design] : test::ring_distractors()) {
+    for (const double yaw : {0.0, 70.0}) {
+      EllipseGeometry truth;
+      const cv::Mat img = render_view(cam, floor_view(3.0, 0.75, 0.0, yaw), design, 11u, &truth);
+      const auto rc =
+          refine_candidate_by_match(matcher, {img, nullptr}, K, misfit(truth), 0.135, 0.135, forward);
+      EXPECT_FALSE(rc && rc->match.is_landpad) << name << " yaw " << yaw << " score " << rc->match.score;
+    }
+  }
+}
+
 // The same views with the eval's distractors instead of the landpad (a plain ring, a disc,
 // rings with another letter): nothing is reported.
 TEST(PadDetectorSmall, RejectsDistractorsOfTheSameSize) {

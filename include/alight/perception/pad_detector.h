@@ -54,8 +54,38 @@ struct PadDetectorParams {
   /// A pad farther than this is not believed (at 8 m its image is a few pixels: anything that
   /// "matches" there is a blob), m.
   double max_distance_m = 8.0;
+  /// Refinement by the matcher (not in the paper): a candidate with b below
+  /// refine_rejected_below_b_px that the matcher rejects with a score of at least
+  /// refine_rejected_min_score gets its ellipse refined (refine_candidate_by_match) and matched
+  /// again, for at most refine_rejected_max candidates per frame (0 = off). At b of 5-8 px a
+  /// thin ring's fit is often off by 10-20 % in b, which misplaces the H in the canonical patch.
+  /// eval detect --n 1500, 5-8 px recall (view <= 80 deg): seed 1 72.9 -> 78.2 %, seed 2 70.1
+  /// -> 74.1 %, b >= 8 px 99.3 -> 99.7 % / 99.4 %, frames with a false detection 0 -> 1 / 3
+  /// (0.07 / 0.20 %, all on frames with the pad); bench detect --frames 100 total median 2.62 ->
+  /// 2.86 ms (5 interleaved pairs, match 0.86 -> 1.01 ms).
+  int refine_rejected_max = 2;
+  double refine_rejected_below_b_px = 10.0;  ///< px
+  double refine_rejected_min_score = 0.25;   ///< NCC
   std::string validate() const;
 };
+
+/// A candidate ellipse after refine_candidate_by_match, with its pose solutions and match.
+struct RefinedCandidate {
+  Ellipse ellipse;  ///< rectified pixels (K_rect)
+  std::vector<CirclePose> solutions;
+  LandpadMatch match;
+};
+
+/// Refines a candidate ellipse (rectified pixels) by coordinate ascent on the matcher's score:
+/// centre, axes and angle in turn, steps of 1 px, 8 % and 3 deg halved twice, within 2 px and
+/// 20 % of `start`. radius_used_m: the circle the ellipse is taken for (the ring's outer or
+/// inner edge). nullopt if no step improved the score; the caller judges the result's match.
+std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
+                                                          const PadImage& image,
+                                                          const Eigen::Matrix3d& K_rect,
+                                                          const Ellipse& start, double radius_used_m,
+                                                          double pad_radius_m,
+                                                          const Eigen::Vector3d& forward_in_cam);
 
 /// One of the two circle-pose solutions of a verified pad.
 struct PoseCandidate {
