@@ -118,6 +118,9 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 // kept): Wiener deconvolution with the true motion kernel lets the second pass find 15 of the 31
 // blurred misses in the true region (3 without); maximising the matcher's NCC over the ellipse
 // from the true one off by 15 % in a and b recovers an ellipse within tolerance in 26 of 41.
+// Kept: that refinement on the matcher-rejected small candidates (refine_rejected_max), 5-8 px
+// recall 78.2 / 74.1 % on seeds 1 / 2; what remains is 41 / 49 misses without any ellipse at
+// the pad (24 / 17 of them motion-blurred by more than 3 px) and 0 / 2 rejected.
 // Run with --gtest_also_run_disabled_tests.
 TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
   std::string missed;
