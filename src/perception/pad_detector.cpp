@@ -103,6 +103,8 @@ std::string PadDetectorParams::validate() const {
   if (!(refine_rejected_below_b_px >= 0)) return "refine_rejected_below_b_px must be >= 0";
   if (!(refine_rejected_min_score >= -1 && refine_rejected_min_score <= 1))
     return "refine_rejected_min_score must be in [-1, 1]";
+  if (!(refine_accept_min_score >= -1 && refine_accept_min_score <= 1))
+    return "refine_accept_min_score must be in [-1, 1]";
   if (auto e = ellipse.validate(); !e.empty()) return e;
   if (auto e = match.validate(); !e.empty()) return e;
   if (auto e = disambiguation.validate(); !e.empty()) return e;
@@ -229,7 +231,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
         ++refined;
         if (auto rc = refine_candidate_by_match(matcher_, pad_image, K_rect, el, radius_used,
                                                 params_.pad_radius_m, forward);
-            rc && rc->match.is_landpad) {
+            rc && rc->match.is_landpad && rc->match.score >= params_.refine_accept_min_score) {
           std::vector<RankedPose> rk = rank_poses(rc->solutions, up, params_.disambiguation);
           bool ok = false;
           for (const RankedPose& r : rk)

@@ -119,7 +119,7 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 // blurred misses in the true region (3 without); maximising the matcher's NCC over the ellipse
 // from the true one off by 15 % in a and b recovers an ellipse within tolerance in 26 of 41.
 // Kept: that refinement on the matcher-rejected small candidates (refine_rejected_max), 5-8 px
-// recall 78.2 / 74.1 % on seeds 1 / 2; what remains is 41 / 49 misses without any ellipse at
+// recall 78.2 / 74.6 % on seeds 1 / 2 (refine_accept_min_score 0.7); what remains is 41 / 49 misses without any ellipse at
 // the pad (24 / 17 of them motion-blurred by more than 3 px) and 0 / 2 rejected.
 // Run with --gtest_also_run_disabled_tests.
 TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
@@ -166,6 +166,7 @@ TEST(RefineCandidateByMatch, RecoversAMisfitSmallPadAndKeepsRejectingDistractors
     std::vector<CirclePose> sols = conic_pose(e.conic(), K, 0.135);
     return matcher.match({img, nullptr}, K, sols, forward);
   };
+  const double accept = PadDetectorParams{}.refine_accept_min_score;
   int recovered = 0, rejected_before = 0;
   for (const double yaw : {0.0, 35.0, 70.0, 105.0}) {
     const View v = floor_view(3.0, 0.75, 0.0, yaw);
@@ -176,7 +177,8 @@ TEST(RefineCandidateByMatch, RecoversAMisfitSmallPadAndKeepsRejectingDistractors
     if (match_of(img, start).is_landpad) continue;  // this one needs no refinement
     ++rejected_before;
     const auto rc = refine_candidate_by_match(matcher, {img, nullptr}, K, start, 0.135, 0.135, forward);
-    if (!rc || !rc->match.is_landpad) continue;
+    // Recovered: verified, and above the stricter score the detector asks of refined candidates.
+    if (!rc || !rc->match.is_landpad || rc->match.score < accept) continue;
     const EllipseGeometry g{rc->ellipse.cx, rc->ellipse.cy, rc->ellipse.a, rc->ellipse.b, rc->ellipse.theta};
     EXPECT_TRUE(eval::ellipse_matches(truth, g)) << yaw;
     EXPECT_LT(std::abs(g.b - truth.b), std::abs(start.b - truth.b)) << yaw;
@@ -190,7 +192,8 @@ TEST(RefineCandidateByMatch, RecoversAMisfitSmallPadAndKeepsRejectingDistractors
       const cv::Mat img = render_view(cam, floor_view(3.0, 0.75, 0.0, yaw), design, 11u, &truth);
       const auto rc =
           refine_candidate_by_match(matcher, {img, nullptr}, K, misfit(truth), 0.135, 0.135, forward);
-      EXPECT_FALSE(rc && rc->match.is_landpad) << name << " yaw " << yaw << " score " << rc->match.score;
+      EXPECT_FALSE(rc && rc->match.is_landpad) << name << " yaw " << yaw << " score " << (rc ? rc->match.score : -2.0);
+      EXPECT_FALSE(rc && rc->match.score >= accept) << name << " yaw " << yaw;
     }
   }
 }

@@ -59,13 +59,18 @@ struct PadDetectorParams {
   /// refine_rejected_min_score gets its ellipse refined (refine_candidate_by_match) and matched
   /// again, for at most refine_rejected_max candidates per frame (0 = off). At b of 5-8 px a
   /// thin ring's fit is often off by 10-20 % in b, which misplaces the H in the canonical patch.
-  /// eval detect --n 1500, 5-8 px recall (view <= 80 deg): seed 1 72.9 -> 78.2 %, seed 2 70.1
-  /// -> 74.1 %, b >= 8 px 99.3 -> 99.7 % / 99.4 %, frames with a false detection 0 -> 1 / 3
-  /// (0.07 / 0.20 %, all on frames with the pad); bench detect --frames 100 total median 2.62 ->
-  /// 2.86 ms (5 interleaved pairs, match 0.86 -> 1.01 ms).
+  /// eval detect --n 1500, 5-8 px recall (view <= 80 deg), with refine_accept_min_score 0.7:
+  /// seed 1 72.9 -> 78.2 %, seed 2 70.1 -> 74.6 %, seed 3 61.4 -> 67.2 %; b >= 8 px 99.3 -> 99.7 %,
+  /// 99.4 / 98.8 % unchanged; frames with a false detection 0 -> 0 / 1 / 0 (the one: the pad's
+  /// own ring, off the eval's tolerance); bench detect --frames 100 total median 2.62 -> 2.86 ms
+  /// (5 interleaved pairs, match 0.86 -> 1.01 ms).
   int refine_rejected_max = 2;
   double refine_rejected_below_b_px = 10.0;  ///< px
   double refine_rejected_min_score = 0.25;   ///< NCC
+  /// The refined candidate is accepted only with at least this NCC (above the matcher's
+  /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
+  /// too (at 0.6, a checkerboard box at 5.6 m passed with 0.62).
+  double refine_accept_min_score = 0.7;
   std::string validate() const;
 };
 
