@@ -43,6 +43,22 @@ float sample_bilinear(const cv::Mat& img, double x, double y) {
   return (1 - fy) * ((1 - fx) * r0[0] + fx * r0[1]) + fy * ((1 - fx) * r1[0] + fx * r1[1]);
 }
 
+/// The two circle poses of an ellipse (rectified pixels) taken for a circle of radius_used_m,
+/// labelled with the pad's radius (the matcher works in units of r).
+std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K_rect, double radius_used_m,
+                                      double pad_radius_m) {
+  std::vector<CirclePose> sols = conic_pose(e.conic(), K_rect, radius_used_m);
+  for (auto& s : sols) s.radius_m = pad_radius_m;
+  return sols;
+}
+
+/// Some solution is plausible (disambiguation) and within the believable distance.
+bool any_believable(const std::vector<RankedPose>& ranked, double max_distance_m) {
+  return std::any_of(ranked.begin(), ranked.end(), [&](const RankedPose& r) {
+    return r.plausible && r.pose.p_center_in_cam.norm() <= max_distance_m;
+  });
+}
+
 }  // namespace
 
 std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
@@ -52,8 +68,7 @@ std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& 
                                                           double pad_radius_m,
                                                           const Eigen::Vector3d& forward_in_cam) {
   auto score = [&](const Ellipse& e, RefinedCandidate* out) {
-    std::vector<CirclePose> sols = conic_pose(e.conic(), K_rect, radius_used_m);
-    for (auto& s : sols) s.radius_m = pad_radius_m;  // the matcher works in units of r
+    std::vector<CirclePose> sols = pad_solutions(e, K_rect, radius_used_m, pad_radius_m);
     if (sols.empty()) return -2.0;
     LandpadMatch m = matcher.match(image, K_rect, sols, forward_in_cam);
     const double sc = m.best_solution >= 0 ? m.score : -2.0;
@@ -204,8 +219,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       const double inside = band_mean(el, 0.93), outside = band_mean(el, 1.07);
       const bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
       const double radius_used = inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
-      std::vector<CirclePose> solutions = conic_pose(el.conic(), K_rect, radius_used);
-      for (auto& s : solutions) s.radius_m = params_.pad_radius_m;  // the matcher works in units of r
+      std::vector<CirclePose> solutions = pad_solutions(el, K_rect, radius_used, params_.pad_radius_m);
       pose_ms += ms_since(tp);
       if (solutions.empty()) continue;
 
@@ -215,10 +229,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       tp = Clock::now();
       std::vector<RankedPose> ranked = rank_poses(solutions, up, params_.disambiguation);
       pose_ms += ms_since(tp);
-      bool possible = false;
-      for (const RankedPose& r : ranked)
-        possible |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
-      if (!possible) continue;
+      if (!any_believable(ranked, params_.max_distance_m)) continue;
 
       // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
       // counts as evidence: at oblique views both homographies show it).
@@ -233,10 +244,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
                                                 params_.pad_radius_m, forward);
             rc && rc->match.is_landpad && rc->match.score >= params_.refine_accept_min_score) {
           std::vector<RankedPose> rk = rank_poses(rc->solutions, up, params_.disambiguation);
-          bool ok = false;
-          for (const RankedPose& r : rk)
-            ok |= r.plausible && r.pose.p_center_in_cam.norm() <= params_.max_distance_m;
-          if (ok) {
+          if (any_believable(rk, params_.max_distance_m)) {
             el = rc->ellipse;
             solutions = std::move(rc->solutions);
             ranked = std::move(rk);
