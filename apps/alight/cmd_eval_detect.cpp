@@ -234,6 +234,8 @@ int run_eval(const EvalArgs& a) {
                           {"pad_visible", r.pad_visible},
                           {"b", round_to(r.minor_px, 3)},
                           {"a", round_to(r.major_px, 3)},
+                          {"cx", round_to(r.center_x_px, 2)},
+                          {"cy", round_to(r.center_y_px, 2)},
                           {"view_deg", round_to(r.view_angle_deg, 2)},
                           {"distance_m", round_to(r.distance_m, 4)},
                           {"ellipses", r.ellipses},

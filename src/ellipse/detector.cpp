@@ -866,8 +866,11 @@ void EllipseDetector::propose_pad_blobs(const cv::Mat& src, int n, std::vector<c
   thread_local std::vector<Hit> hits;
   hits.clear();
   constexpr float kMinContrast = 25.0f;  // grey levels between the flanks and the ring bands
+  // a / b in steps of ~20 %: the ring band is 0.16 a wide, so a template 20 % off in a puts
+  // it half off the ring (eval detect --n 1500, 5-8 px recall with {3.5, 5.5}: seed 1 78.2 %,
+  // seed 2 74.6 %; with these five 80.9 / 79.2 %, with 6 regions instead of 4).
   for (const double b : {5.5, 7.0}) {
-    for (const double ratio : {3.5, 5.5}) {
+    for (const double ratio : {3.0, 3.6, 4.3, 5.2, 6.2}) {
       const double a = ratio * b;
       const int hh = std::max(1, int(std::lround(0.45 * b)));      // half height of the bands
       const int r0 = int(std::lround(0.84 * a)), r1 = int(std::lround(1.0 * a));

@@ -626,6 +626,8 @@ struct Worker {
     if (truth.ellipse_valid) {
       fr.minor_px = truth.ellipse.b;
       fr.major_px = truth.ellipse.a;
+      fr.center_x_px = truth.ellipse.cx;
+      fr.center_y_px = truth.ellipse.cy;
     }
     fr.view_angle_deg = truth.viewing_angle_deg;
     fr.distance_m = truth.distance_m;

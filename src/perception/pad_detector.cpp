@@ -17,8 +17,9 @@ namespace {
 // against the white square: EllipseDetector::detect_second_pass). eval detect --n 1500, 5-8 px
 // recall (view <= 80 deg) seed 1 68.6 -> 72.9 %, seed 2 65.0 -> 70.1 %, false 0; 8 regions
 // found no more than 4 (--n 600). bench detect: frames where the first pass verified no pad
-// 4.06 -> 5.65 ms median (load ~9), all frames unchanged.
-constexpr int kPadBlobRegions = 4;
+// 4.06 -> 5.65 ms median (load ~9), all frames unchanged. With the finer template grid of
+// propose_pad_blobs, 6 regions: seed 2 78.2 -> 79.2 % (4 -> 6), seed 1 unchanged, 8 no better.
+constexpr int kPadBlobRegions = 6;
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {

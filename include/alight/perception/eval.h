@@ -141,6 +141,7 @@ struct FrameResult {
   bool rendered = false;     ///< false: no pose found for this frame (skipped)
   bool pad_visible = false;  ///< positive frame
   double minor_px = 0, major_px = 0, view_angle_deg = 0, distance_m = 0;  ///< truth
+  double center_x_px = 0, center_y_px = 0;  ///< truth: the outer ring's centre (undistorted image, the calibration's own K)
   int detections = 0, ellipses = 0;
   bool detected = false;
   int duplicates = 0, false_positives = 0;
