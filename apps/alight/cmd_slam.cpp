@@ -248,6 +248,7 @@ int run_slam(const SlamArgs& a) {
                      {"tracked_frames", rows.size()},
                      {"landpad_frames", landpad_frames},
                      {"landpad_pairs", st.landpad_pairs},
+                     {"premap_landpad_pairs", st.premap_landpad_pairs},
                      {"keyframes", st.keyframes_created},
                      {"relocalisations", st.relocalisations},
                      {"mapping_ms_mean", round_to(st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, 3)}};
@@ -257,7 +258,8 @@ int run_slam(const SlamArgs& a) {
   fmt::print("alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} initialisations\n",
              frames.size(), rows.size(), st.lost_frames, st.relocalisations, st.initialisations);
   if (detector)
-    fmt::print("landpad: verified in {} frames, {} scale pairs from it\n", landpad_frames, st.landpad_pairs);
+    fmt::print("landpad: verified in {} frames, {} scale pairs from it ({} from sightings before the map)\n",
+               landpad_frames, st.landpad_pairs, st.premap_landpad_pairs);
   fmt::print("map: {} keyframes created ({} culled, {} left), {} points, {} bundle adjustments "
              "(mean {:.1f} ms, max {:.1f} ms, tracker waited {:.1f} ms in all)\n",
              st.keyframes_created, st.keyframes_culled, st.keyframes, st.map_points, st.ba_runs,

@@ -23,8 +23,8 @@ std::string ScaleParams::validate() const {
 namespace {
 
 Eigen::Vector3d weights(const ScalePair& p, const ScaleParams& params) {
-  if (p.from_landpad) return Eigen::Vector3d::Constant(params.landpad_weight);
-  return {params.horizontal_weight, params.horizontal_weight, p.vertical_valid ? 1.0 : 0.0};
+  if (p.from_landpad) return Eigen::Vector3d::Constant(params.landpad_weight * p.weight);
+  return Eigen::Vector3d(params.horizontal_weight, params.horizontal_weight, p.vertical_valid ? 1.0 : 0.0) * p.weight;
 }
 
 double weighted_residual(const ScalePair& p, double lambda, const ScaleParams& params) {

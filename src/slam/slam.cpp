@@ -47,6 +47,8 @@ std::string SlamParams::validate() const {
     return "slam: displacement_std_base_m must be positive, displacement_std_rel and displacement_interval_s >= 0";
   if (anchor_max_tries < 0 || !(anchor_max_shift_m > 0) || !(anchor_max_rotation_deg > 0))
     return "slam: anchor_max_tries >= 0, anchor_max_shift_m and anchor_max_rotation_deg > 0";
+  if (premap_landpad_frames < 0 || !(premap_landpad_interval_s >= 0))
+    return "slam: premap_landpad_frames and premap_landpad_interval_s must be >= 0";
   return scale.validate();
 }
 
@@ -229,6 +231,21 @@ struct MonocularSlam::Impl {
     Eigen::Vector3d p_pad_in_cam = Eigen::Vector3d::Zero();  ///< metres, camera axes
   };
   std::optional<LandpadFrame> last_good_frame, landpad_anchor;
+  /// Landpad sightings from before the map existed (SlamParams::premap_landpad_frames): the frame's
+  /// ORB features and its pose in odom (a hint), kept until the map is initialised; then located
+  /// in the map (as the first view is), so that the pad's metric size also scales a map that
+  /// started only after the pad had left the view.
+  struct PremapLandpadFrame {
+    TimeNs t_ns = 0;
+    Eigen::Vector3d p_pad_in_cam = Eigen::Vector3d::Zero();
+    Eigen::Isometry3d T_odom_cam = Eigen::Isometry3d::Identity();
+    std::vector<cv::KeyPoint> kps;
+    cv::Mat desc;
+    std::optional<KfRelativePose> located;
+  };
+  std::deque<PremapLandpadFrame> premap_frames;
+  int premap_tries = 0;
+  Eigen::Isometry3d last_frame_T_odom_body = Eigen::Isometry3d::Identity();
   bool integrating = false;  ///< the output integrates displacements (the scale was metric)
   std::deque<std::pair<TimeNs, Eigen::Vector3d>> recent_output;  ///< integrated outputs of the last second
 
@@ -625,6 +642,7 @@ struct MonocularSlam::Impl {
     T_cam_map_prev = T_cam_map;
     have_velocity = false;
     initialized = true;
+    premap_tries = 0;
     ref.reset();
     ++stats.initialisations;
     stats.keyframes_created += 2;
@@ -966,6 +984,7 @@ struct MonocularSlam::Impl {
     std::vector<cv::Mat> pyr;
     build_pyramid(grey, pyr);
     const Eigen::Isometry3d T_odom_body_hint = prior_or_odometry(frame.t_capture_ns, prior);
+    last_frame_T_odom_body = T_odom_body_hint;
     if (p.anchor_first_view && !first_view && !initialized && stats.initialisations == 0) {
       FirstView fv;
       fv.t_ns = frame.t_capture_ns;
@@ -1125,6 +1144,7 @@ struct MonocularSlam::Impl {
     if (new_keyframe) insert_keyframe(grey, t_ns);
     if (first_view && !first_view->done && !first_view->located && (new_keyframe || first_view->tries == 0))
       try_locate_first_view();
+    if (!premap_frames.empty() && (new_keyframe || premap_tries == 0)) locate_premap_frames(t_ns);
 
     // Step 6. Scale: pairs of visual and metric camera displacements over ~window_s.
     if (quality == TrackingQuality::kGood) add_scale_sample(t_ns);
@@ -1244,6 +1264,19 @@ struct MonocularSlam::Impl {
   static constexpr double kLandpadMaxSpanS = 3.0;  ///< a landpad pair spans at most this, seconds
   void add_landpad_observation(TimeNs t_ns, const Eigen::Vector3d& p_pad_in_cam) {
     ++stats.landpad_observations;
+    if (!initialized && p.premap_landpad_frames > 0 && t_ns == prev_frame_t_ns && !prev_grey.empty() &&
+        p_pad_in_cam.allFinite() && p_pad_in_cam.z() > 0.0 &&
+        (premap_frames.empty() || ns_to_s(t_ns - premap_frames.back().t_ns) >= p.premap_landpad_interval_s)) {
+      PremapLandpadFrame f;
+      f.t_ns = t_ns;
+      f.p_pad_in_cam = p_pad_in_cam;
+      f.T_odom_cam = T_odom_cam_of(last_frame_T_odom_body);
+      f.kps = detect_corners(prev_grey, p.reloc_orb_features);
+      f.desc = describe(prev_grey, f.kps);
+      premap_frames.push_back(std::move(f));
+      while (static_cast<int>(premap_frames.size()) > p.premap_landpad_frames) premap_frames.pop_front();
+      return;
+    }
     if (!initialized || !last_good_frame || last_good_frame->t_ns != t_ns || !p_pad_in_cam.allFinite() ||
         p_pad_in_cam.z() <= 0.0)
       return;
@@ -1279,7 +1312,70 @@ struct MonocularSlam::Impl {
     landpad_anchor = now;
   }
 
+  /// The pre-map landpad frames located in the map (each with up to anchor_max_tries tries, at
+  /// new keyframes); then landpad pairs between consecutive located ones, as
+  /// add_landpad_observation makes them, and the newest becomes the landpad anchor so that the
+  /// map's own sightings (if any) continue the chain. Frames older than kLandpadMaxSpanS before
+  /// the newest located one are of no use and dropped.
+  void locate_premap_frames(TimeNs t_ns) {
+    ++premap_tries;
+    bool any_new = false;
+    for (auto& f : premap_frames) {
+      if (f.located) continue;
+      const Eigen::Vector3d c_hint = R_odom_map.transpose() * (f.T_odom_cam.translation() - t_odom_map) / current_scale();
+      if (auto l = locate(f.kps, f.desc, c_hint)) {
+        f.located = kf_relative(l->pose.T_cam_map, l->kf_id);
+        any_new = true;
+      }
+    }
+    if (p.debug_log) {
+      int located = 0;
+      for (const auto& f : premap_frames) located += f.located ? 1 : 0;
+      std::fprintf(stderr, "dbg premap landpad frames: try %d, %d of %zu located\n", premap_tries, located,
+                   premap_frames.size());
+    }
+    const bool last_try = premap_tries >= p.anchor_max_tries;
+    if (!any_new && !last_try) return;
+    std::vector<const PremapLandpadFrame*> located;
+    for (const auto& f : premap_frames)
+      if (f.located) located.push_back(&f);
+    const bool all_located = located.size() == premap_frames.size();
+    if (!(all_located || last_try)) return;  // wait for the rest (pairs are made once, in order)
+    const PremapLandpadFrame* anchor = nullptr;
+    for (const PremapLandpadFrame* f : located) {
+      if (anchor && ns_to_s(f->t_ns - anchor->t_ns) < p.scale.landpad_window_s) continue;
+      if (anchor && ns_to_s(f->t_ns - anchor->t_ns) <= kLandpadMaxSpanS) {
+        const Eigen::Isometry3d T0 = current_map_pose(*anchor->located), T1 = current_map_pose(*f->located);
+        ScalePair pair;
+        pair.t0_ns = anchor->t_ns;
+        pair.t1_ns = f->t_ns;
+        pair.visual = T0.linear() * (centre_of(T1) - centre_of(T0));
+        pair.metric = anchor->p_pad_in_cam - T0.linear() * T1.linear().transpose() * f->p_pad_in_cam;
+        pair.from_landpad = true;
+        pair.weight = p.premap_landpad_weight;
+        if (pair.metric.norm() < p.premap_landpad_min_move_m) continue;  // too short: keep the anchor  // keep the anchor: too short
+        if (scale.add(pair)) {
+          ++stats.landpad_pairs;
+          ++stats.premap_landpad_pairs;
+          if (p.debug_log)
+            std::fprintf(stderr, "dbg premap landpad pair %.3f-%.3f: visual %.4f %.4f %.4f metric %.4f %.4f %.4f -> scale %.4f\n",
+                         ns_to_s(pair.t0_ns), ns_to_s(pair.t1_ns), pair.visual.x(), pair.visual.y(), pair.visual.z(),
+                         pair.metric.x(), pair.metric.y(), pair.metric.z(), scale.scale());
+        } else {
+          continue;  // too little motion: keep the anchor
+        }
+      }
+      anchor = f;
+    }
+    if (anchor && (!landpad_anchor || landpad_anchor->t_ns < anchor->t_ns) &&
+        ns_to_s(t_ns - anchor->t_ns) <= kLandpadMaxSpanS)
+      landpad_anchor = LandpadFrame{*anchor->located, anchor->t_ns, stats.initialisations, anchor->p_pad_in_cam};
+    premap_frames.clear();
+  }
+
   void reset() {
+    premap_frames.clear();
+    premap_tries = 0;
     last_good_frame.reset();
     landpad_anchor.reset();
     finish_job(false);

@@ -79,8 +79,11 @@ struct RunResult {
 /// this velocity times the capture time (the drift of a navdata integration).
 /// landpad_noise_m >= 0: after each frame the pad's true centre in that frame's camera goes to
 /// add_landpad_observation, with this much noise per axis.
+/// landpad_before_map_only: only the frames before the map is initialised get one (a pad that
+/// left the view when the map started).
 RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs blank_t1 = -1,
-              const Eigen::Vector3d& prior_drift_mps = Eigen::Vector3d::Zero(), double landpad_noise_m = -1.0) {
+              const Eigen::Vector3d& prior_drift_mps = Eigen::Vector3d::Zero(), double landpad_noise_m = -1.0,
+              bool landpad_before_map_only = false) {
   MonocularSlam slam(f.front, ardrone_mount(CameraId::kFront), params);
   RunResult r;
   std::size_t nav = 0;
@@ -97,7 +100,7 @@ RunResult run(const Flight& f, SlamParams params, TimeNs blank_t0 = -1, TimeNs b
       prior->translation() += prior_drift_mps * ns_to_s(fr.t_capture_ns);
     }
     const SlamOutput o = slam.track(frame, prior);
-    if (landpad_noise_m >= 0.0) {
+    if (landpad_noise_m >= 0.0 && (!landpad_before_map_only || o.quality == TrackingQuality::kNotInitialized)) {
       static std::mt19937 rng(5);
       std::normal_distribution<double> n01(0, 1);
       auto it = f.truth.lower_bound(fr.t_capture_ns);
@@ -213,9 +216,13 @@ double displacement_scale_ratio(const Flight& f, const RunResult& r, double last
 TEST(MonocularSlam, LandpadObservationsGiveTheMetricScale) {
   // GIVEN the rendered take-off and approach, with the pad's centre in the camera (as the conic
   // pose gives it, 3 mm noise) after every frame
+  // (the tracked frames' pairs alone: the pre-map sightings of the take-off, located in the map,
+  // are noisier and move this flight's ratio to ~0.983; LandpadSightingsBeforeTheMap... tests them)
   const Flight& f = approach_flight();
-  const RunResult navdata_only = run(f, test_params());
-  const RunResult with_pad = run(f, test_params(), -1, -1, Eigen::Vector3d::Zero(), 0.003);
+  SlamParams params = test_params();
+  params.premap_landpad_frames = 0;
+  const RunResult navdata_only = run(f, params);
+  const RunResult with_pad = run(f, params, -1, -1, Eigen::Vector3d::Zero(), 0.003);
   // THEN landpad pairs enter the scale and the displacements of the approach are metric to ~1 %
   std::printf("landpad observations %d, pairs %d\n", with_pad.stats.landpad_observations, with_pad.stats.landpad_pairs);
   EXPECT_GT(with_pad.stats.landpad_pairs, 5);
@@ -227,6 +234,26 @@ TEST(MonocularSlam, LandpadObservationsGiveTheMetricScale) {
   std::printf("displacement scale over the last 4 s: %.4f with the pad, %.4f with navdata alone\n", ratio_pad,
               ratio_nav);
   EXPECT_NEAR(ratio_pad, 1.0, 0.015);
+}
+
+TEST(MonocularSlam, LandpadSightingsBeforeTheMapScaleItOnceLocated) {
+  // GIVEN the rendered take-off and approach, with the pad's centre in the camera (3 mm noise)
+  // only for the frames before the map is initialised
+  const Flight& f = approach_flight();
+  SlamParams off = test_params();
+  off.premap_landpad_frames = 0;
+  const RunResult without = run(f, off, -1, -1, Eigen::Vector3d::Zero(), 0.003, true);
+  const RunResult with = run(f, test_params(), -1, -1, Eigen::Vector3d::Zero(), 0.003, true);
+  // THEN without the pre-map frames the pad gives no scale pair at all; with them, located in
+  // the map once it exists, it does, and the approach's displacements are metric
+  std::printf("landpad pairs: %d without pre-map frames, %d with (%d of them pre-map)\n", without.stats.landpad_pairs,
+              with.stats.landpad_pairs, with.stats.premap_landpad_pairs);
+  EXPECT_EQ(without.stats.landpad_pairs, 0);
+  EXPECT_GE(with.stats.premap_landpad_pairs, 2);
+  const double ratio_with = displacement_scale_ratio(f, with, 4.0);
+  const double ratio_without = displacement_scale_ratio(f, without, 4.0);
+  std::printf("displacement scale over the last 4 s: %.4f with, %.4f without\n", ratio_with, ratio_without);
+  EXPECT_NEAR(ratio_with, 1.0, 0.03);
 }
 
 TEST(MonocularSlam, MappingThreadGivesTheSameResultAsSynchronousMapping) {

@@ -71,6 +71,9 @@ struct ScalePair {
   /// The metric side is from the landpad (MonocularSlam::add_landpad_observation), both sides in
   /// the first camera's axes: every axis weighs landpad_weight.
   bool from_landpad = false;
+  /// Weight of this pair relative to others of its kind (a landpad pair whose visual side is a
+  /// relocalised pose, not a tracked one, is noisier).
+  double weight = 1.0;
 };
 
 class ScaleEstimator {

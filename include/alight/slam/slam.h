@@ -139,6 +139,22 @@ struct SlamParams {
   int anchor_max_tries = 12;
   double anchor_max_shift_m = 0.5;      ///< larger re-anchoring moves are taken as a wrong match
   double anchor_max_rotation_deg = 8.0; ///< likewise
+  /// Landpad sightings before the map exists: up to this many (at least premap_landpad_interval_s
+  /// apart, the newest kept) are stored with their ORB features and, once the map is initialised,
+  /// located in it (as the first view is, at new keyframes, up to anchor_max_tries tries) to make
+  /// landpad scale pairs among them (add_landpad_observation). The map often starts only when the
+  /// approach begins, about when the pad leaves the forward view; without them such a map's scale
+  /// rests on the flow, with its per-flight scale error. 0: off.
+  int premap_landpad_frames = 6;
+  double premap_landpad_interval_s = 0.3;
+  /// Their pairs weigh this much relative to the tracked landpad pairs (a located pose is good to
+  /// a few mm, not to a tracked pose's ~1 mm: over 0.3 s of slow flight 5-10 % of the pair), and
+  /// span at least premap_landpad_min_move_m of metric motion. alight slam on wide 1001 / 1011
+  /// and paper 1 (ATE cm, local scale error %): without them 2.0 / 18.8 / 2.8 cm, 0.5 / 9.5 / 3.1 %;
+  /// weight 1: 2.3 / 3.9 / 1.3 cm; weight 0.25: 1.8 / 4.3 / 2.2 cm, 1.6 / 2.6 / 2.5 %; with 0.15 m
+  /// of motion at least: 1.9 / 14.7 / 2.8 cm (too few pairs).
+  double premap_landpad_weight = 0.25;
+  double premap_landpad_min_move_m = 0.0;
 
   bool debug_log = false;             ///< one line per frame and per mapping merge on stderr
 
@@ -189,6 +205,7 @@ struct SlamStats {
   double mapping_wait_ms_total = 0.0;  ///< time the tracker waited for a late mapping job
   int scale_pairs = 0, scale_pairs_rejected = 0;
   int landpad_observations = 0, landpad_pairs = 0;  ///< add_landpad_observation calls; pairs made
+  int premap_landpad_pairs = 0;  ///< of landpad_pairs, from sightings before the map (premap_landpad_frames)
   bool first_view_anchored = false;  ///< the map was re-anchored on the first frame (anchor_first_view)
   double anchor_shift_m = 0.0;       ///< how far that moved the output (metres)
 };
