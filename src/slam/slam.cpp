@@ -1312,11 +1312,12 @@ struct MonocularSlam::Impl {
     landpad_anchor = now;
   }
 
-  /// The pre-map landpad frames located in the map (each with up to anchor_max_tries tries, at
-  /// new keyframes); then landpad pairs between consecutive located ones, as
-  /// add_landpad_observation makes them, and the newest becomes the landpad anchor so that the
-  /// map's own sightings (if any) continue the chain. Frames older than kLandpadMaxSpanS before
-  /// the newest located one are of no use and dropped.
+  /// The pre-map landpad frames located in the map (at the first tracked frame, then at new
+  /// keyframes, up to anchor_max_tries tries); once all are located (or at the last try), landpad
+  /// pairs between consecutive located ones in time order, as add_landpad_observation makes them
+  /// (a gap over kLandpadMaxSpanS restarts the chain), and the newest becomes the landpad anchor
+  /// so that the map's own sightings, if any, continue the chain (those pairs weigh as tracked
+  /// ones). The frames are then dropped.
   void locate_premap_frames(TimeNs t_ns) {
     ++premap_tries;
     bool any_new = false;
@@ -1353,7 +1354,7 @@ struct MonocularSlam::Impl {
         pair.metric = anchor->p_pad_in_cam - T0.linear() * T1.linear().transpose() * f->p_pad_in_cam;
         pair.from_landpad = true;
         pair.weight = p.premap_landpad_weight;
-        if (pair.metric.norm() < p.premap_landpad_min_move_m) continue;  // too short: keep the anchor  // keep the anchor: too short
+        if (pair.metric.norm() < p.premap_landpad_min_move_m) continue;  // too short: keep the anchor
         if (scale.add(pair)) {
           ++stats.landpad_pairs;
           ++stats.premap_landpad_pairs;
