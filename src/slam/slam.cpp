@@ -1262,6 +1262,21 @@ struct MonocularSlam::Impl {
   }
 
   static constexpr double kLandpadMaxSpanS = 3.0;  ///< a landpad pair spans at most this, seconds
+  /// The landpad scale pair of two frames: the visual side the map's displacement of the camera
+  /// centre, the metric side p0 - R_c0c1 p1, both in the first camera's axes; both poses through
+  /// the map as it is now (the bundle adjustment may have moved them since).
+  ScalePair landpad_pair(const KfRelativePose& pose0, const Eigen::Vector3d& p_pad0, TimeNs t0_ns,
+                         const KfRelativePose& pose1, const Eigen::Vector3d& p_pad1, TimeNs t1_ns) const {
+    const Eigen::Isometry3d T0 = current_map_pose(pose0), T1 = current_map_pose(pose1);
+    const Eigen::Matrix3d R_c0c1 = T0.linear() * T1.linear().transpose();
+    ScalePair pair;
+    pair.t0_ns = t0_ns;
+    pair.t1_ns = t1_ns;
+    pair.visual = T0.linear() * (centre_of(T1) - centre_of(T0));  // map units
+    pair.metric = p_pad0 - R_c0c1 * p_pad1;                       // metres
+    pair.from_landpad = true;
+    return pair;
+  }
   void add_landpad_observation(TimeNs t_ns, const Eigen::Vector3d& p_pad_in_cam) {
     ++stats.landpad_observations;
     if (!initialized && p.premap_landpad_frames > 0 && t_ns == prev_frame_t_ns && !prev_grey.empty() &&
@@ -1288,17 +1303,8 @@ struct MonocularSlam::Impl {
       return;
     }
     if (ns_to_s(t_ns - landpad_anchor->t_ns) < p.scale.landpad_window_s) return;
-    // Both poses through the map as it is now (the bundle adjustment may have moved the anchor's).
-    const Eigen::Isometry3d T0 = current_map_pose(landpad_anchor->pose), T1 = current_map_pose(now.pose);
-    const Eigen::Matrix3d R_c0c1 = T0.linear() * T1.linear().transpose();
-    const Eigen::Vector3d c0 = -(T0.linear().transpose() * T0.translation());
-    const Eigen::Vector3d c1 = -(T1.linear().transpose() * T1.translation());
-    ScalePair pair;
-    pair.t0_ns = landpad_anchor->t_ns;
-    pair.t1_ns = t_ns;
-    pair.visual = T0.linear() * (c1 - c0);                               // map units, camera-0 axes
-    pair.metric = landpad_anchor->p_pad_in_cam - R_c0c1 * p_pad_in_cam;  // metres, camera-0 axes
-    pair.from_landpad = true;
+    const ScalePair pair = landpad_pair(landpad_anchor->pose, landpad_anchor->p_pad_in_cam, landpad_anchor->t_ns,
+                                        now.pose, p_pad_in_cam, t_ns);
     if (!scale.add(pair)) {
       // Too little motion for a pair: keep the anchor so that the next one spans more of it (a
       // hover), up to kLandpadMaxSpanS (then the map's drift between the two would show).
@@ -1346,13 +1352,8 @@ struct MonocularSlam::Impl {
     for (const PremapLandpadFrame* f : located) {
       if (anchor && ns_to_s(f->t_ns - anchor->t_ns) < p.scale.landpad_window_s) continue;
       if (anchor && ns_to_s(f->t_ns - anchor->t_ns) <= kLandpadMaxSpanS) {
-        const Eigen::Isometry3d T0 = current_map_pose(*anchor->located), T1 = current_map_pose(*f->located);
-        ScalePair pair;
-        pair.t0_ns = anchor->t_ns;
-        pair.t1_ns = f->t_ns;
-        pair.visual = T0.linear() * (centre_of(T1) - centre_of(T0));
-        pair.metric = anchor->p_pad_in_cam - T0.linear() * T1.linear().transpose() * f->p_pad_in_cam;
-        pair.from_landpad = true;
+        ScalePair pair = landpad_pair(*anchor->located, anchor->p_pad_in_cam, anchor->t_ns, *f->located,
+                                      f->p_pad_in_cam, f->t_ns);
         pair.weight = p.premap_landpad_weight;
         if (pair.metric.norm() < p.premap_landpad_min_move_m) continue;  // too short: keep the anchor
         if (scale.add(pair)) {
