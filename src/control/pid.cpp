@@ -6,7 +6,7 @@
 namespace alight {
 
 std::string ControllerParams::validate() const {
-  for (const PidGains* g : {&xy, &z, &yaw}) {
+  for (const PidGains* g : {&xy, &z, &yaw, &xy_fine, &z_fine}) {
     if (g->kp < 0 || g->ki < 0 || g->kd < 0 || g->i_limit < 0) return "PID gains must not be negative";
   }
   if (!(max_rp > 0 && max_rp <= 1 && max_gaz > 0 && max_gaz <= 1 && max_yaw > 0 && max_yaw <= 1))
@@ -22,8 +22,12 @@ void PositionController::reset() {
   i_z_ = 0.0;
 }
 
-DroneCommand PositionController::update(const ControlState& s, const Setpoint& sp, double dt) {
-  const auto& P = params_;
+DroneCommand PositionController::update(const ControlState& s, const Setpoint& sp, double dt, bool fine) {
+  ControllerParams P = params_;
+  if (fine) {
+    P.xy = params_.xy_fine;
+    P.z = params_.z_fine;
+  }
   // Horizontal error, clipped, rotated into the body's heading frame (forward, left).
   Eigen::Vector2d e_world = (sp.p_world_m - s.p_world_m).head<2>();
   if (e_world.norm() > P.max_horizontal_error_m) e_world *= P.max_horizontal_error_m / e_world.norm();

@@ -78,5 +78,42 @@ TEST(PositionController, ReachesAWaypointInTheSimulator) {
   EXPECT_LT(max_x, 1.2 + 0.15);
 }
 
+// Root-mean-square horizontal distance from a set-point held for 20 s in gusts (truth as the
+// state, after the first 2 s), with the default or the final stage's gains.
+double hold_rms_m(bool fine, std::uint64_t seed) {
+  SimParams p;
+  p.seed = seed;
+  p.render_frames = false;
+  p.wind.gust_std_mps = 0.08;  // the top of eval land's range
+  p.start.p_world_m = {0, 0, 0.6};
+  p.start.flight_state = FlightState::kHovering;
+  p.start.on_ground = false;
+  Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
+  PositionController pid;
+  const Setpoint sp{{0.0, 0.0, 0.6}, 0.0};
+  double ss = 0.0;
+  int n = 0;
+  for (int i = 0; i < 667; ++i) {
+    sim.set_command(pid.update(truth_state(sim), sp, 0.03, fine));
+    sim.spin(ms_to_ns(30));
+    if (i >= 67) {
+      ss += (sim.truth().p_world_m - sp.p_world_m).head<2>().squaredNorm();
+      ++n;
+    }
+  }
+  return std::sqrt(ss / n);
+}
+
+// GIVEN gusts WHEN the drone holds a point THEN the final stage's gains keep it closer than the
+// framework's (they were raised because the drone drifted off the pad during the descent), and
+// they do not make it oscillate.
+TEST(PositionController, TheFinalStageGainsHoldTighterInGusts) {
+  for (std::uint64_t seed : {1u, 2u, 3u}) {
+    const double coarse = hold_rms_m(false, seed), fine = hold_rms_m(true, seed);
+    EXPECT_LT(fine, 0.85 * coarse) << "seed " << seed << ": fine " << fine << " m, default " << coarse << " m";
+    EXPECT_LT(fine, 0.04) << "seed " << seed;
+  }
+}
+
 }  // namespace
 }  // namespace alight

@@ -99,7 +99,9 @@ DroneCommand Mission::fly(const MissionInputs& in, double dt) {
   s.v_world_mps = in.estimate.v_world_mps;
   s.yaw_rad = in.estimate.attitude_rad.yaw;
   s.yaw_rate_radps = in.estimate.yaw_rate_radps;
-  return pid_.update(s, setpoint_, dt);
+  // Centring and descent hold the bottom camera over the pad to a few cm: the stiffer gains.
+  const bool fine = state_ == MissionState::kCenter || state_ == MissionState::kDescend;
+  return pid_.update(s, setpoint_, dt, fine);
 }
 
 void Mission::face_pad(const EkfEstimate& e) {

@@ -25,6 +25,17 @@ struct ControllerParams {
   PidGains xy{0.5, 0.1, 0.45, 0.1};    ///< Kp_rp 0.5 (framework), Kd 0.45 and Ki tuned in the simulator
   PidGains z{0.6, 0.02, 0.1, 0.2};      ///< Kp_gaz 0.6, Kd_gaz 0.1 (framework's Ki 0.001 ~ 0)
   PidGains yaw{0.05, 0.0, 0.0, 0.0};    ///< Kp_yaw 0.05 per degree of error
+  /// The final stage (Mission: centring and descent over the pad, errors of a few cm) flies with
+  /// stiffer gains. With the framework's, a 4 cm error asks for 0.25 deg of tilt and the descent
+  /// from 1 m took 6 s: the drone drifted 4-6 cm off the pad meanwhile, the ring left the bottom
+  /// camera's view and the mission climbed to find it again (3 times on wide seed 1001: 65 s to
+  /// land). Measured with `alight eval land --no-baseline` (default gains -> these; the approach
+  /// is flown as before): wide 12 from seed 1001, landing error 2.5 -> 1.6 cm, time to land
+  /// 27.1 -> 20.2 s; wide 24 from 2001, 2.0 -> 2.0 cm, 25.1 -> 18.8 s; paper 30, 2.0 -> 1.9 cm
+  /// (p95 4.3 -> 3.8), 19.6 -> 15.0 s; far 10, 2.3 -> 2.3 cm (p95 5.8 -> 4.6), 30.3 -> 27.0 s;
+  /// 100 % on the pad in all. Kp_rp 1.0 (in every stage) was worse: p95 6.3 cm on wide 12.
+  PidGains xy_fine{0.8, 0.1, 0.45, 0.1};
+  PidGains z_fine{1.0, 0.02, 0.1, 0.2};
   double max_rp = 0.5;                  ///< |roll|, |pitch| command limit (fraction of max tilt)
   double max_gaz = 1.0;
   double max_yaw = 1.0;
@@ -52,7 +63,8 @@ class PositionController {
   explicit PositionController(ControllerParams params = {});
   const ControllerParams& params() const { return params_; }
   /// One control cycle of dt seconds.
-  DroneCommand update(const ControlState& s, const Setpoint& sp, double dt_s);
+  /// fine: with the final stage's gains (xy_fine, z_fine).
+  DroneCommand update(const ControlState& s, const Setpoint& sp, double dt_s, bool fine = false);
   void reset();
 
  private:
