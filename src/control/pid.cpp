@@ -23,11 +23,9 @@ void PositionController::reset() {
 }
 
 DroneCommand PositionController::update(const ControlState& s, const Setpoint& sp, double dt, bool fine) {
-  ControllerParams P = params_;
-  if (fine) {
-    P.xy = params_.xy_fine;
-    P.z = params_.z_fine;
-  }
+  const auto& P = params_;
+  const PidGains& gxy = fine ? P.xy_fine : P.xy;
+  const PidGains& gz = fine ? P.z_fine : P.z;
   // Horizontal error, clipped, rotated into the body's heading frame (forward, left).
   Eigen::Vector2d e_world = (sp.p_world_m - s.p_world_m).head<2>();
   if (e_world.norm() > P.max_horizontal_error_m) e_world *= P.max_horizontal_error_m / e_world.norm();
@@ -38,20 +36,20 @@ DroneCommand PositionController::update(const ControlState& s, const Setpoint& s
 
   // Desired "acceleration" in (forward, left) command units, then map to roll/pitch signs:
   // forward needs pitch < 0 (nose down), left needs roll < 0 (bank left).
-  Eigen::Vector2d a = P.xy.kp * e_body - P.xy.kd * v_body;
-  const double i_cap = P.xy.ki > 0 ? P.xy.i_limit / P.xy.ki : 0.0;
-  Eigen::Vector2d a_total = a + P.xy.ki * i_body_;
+  Eigen::Vector2d a = gxy.kp * e_body - gxy.kd * v_body;
+  const double i_cap = gxy.ki > 0 ? gxy.i_limit / gxy.ki : 0.0;
+  Eigen::Vector2d a_total = a + gxy.ki * i_body_;
   for (int k = 0; k < 2; ++k) {
     const bool saturated = std::abs(a_total[k]) >= P.max_rp;
     // Anti-windup: integrate only while not saturated or when the error unwinds the integral.
     if (std::abs(e_body[k]) > P.integral_zone_m) continue;
     if (!saturated || e_body[k] * i_body_[k] < 0) i_body_[k] = std::clamp(i_body_[k] + e_body[k] * dt, -i_cap, i_cap);
   }
-  a_total = a + P.xy.ki * i_body_;
+  a_total = a + gxy.ki * i_body_;
 
   const double e_z = sp.p_world_m.z() - s.p_world_m.z();
-  double gaz = P.z.kp * e_z - P.z.kd * s.v_world_mps.z() + P.z.ki * i_z_;
-  const double iz_cap = P.z.ki > 0 ? P.z.i_limit / P.z.ki : 0.0;
+  double gaz = gz.kp * e_z - gz.kd * s.v_world_mps.z() + gz.ki * i_z_;
+  const double iz_cap = gz.ki > 0 ? gz.i_limit / gz.ki : 0.0;
   if (std::abs(e_z) <= P.integral_zone_m && (std::abs(gaz) < P.max_gaz || e_z * i_z_ < 0)) i_z_ = std::clamp(i_z_ + e_z * dt, -iz_cap, iz_cap);
 
   const double e_yaw_deg = rad2deg(wrap_angle(sp.yaw_rad - s.yaw_rad));

@@ -55,15 +55,20 @@ TEST(PositionController, CommandsStayInTheUnitBox) {
   }
 }
 
+// A simulated drone hovering at (0, 0, z), no frames rendered.
+SimParams hovering_at(double z_m) {
+  SimParams p;
+  p.render_frames = false;
+  p.start.p_world_m = {0, 0, z_m};
+  p.start.flight_state = FlightState::kHovering;
+  p.start.on_ground = false;
+  return p;
+}
+
 // GIVEN a hovering drone WHEN asked to move 1.2 m forward, 0.5 m up and turn 40 deg THEN it
 // gets there within 3 cm and 2 deg in 10 s without overshooting by more than 15 cm.
 TEST(PositionController, ReachesAWaypointInTheSimulator) {
-  SimParams p;
-  p.render_frames = false;
-  p.start.p_world_m = {0, 0, 0.5};
-  p.start.flight_state = FlightState::kHovering;
-  p.start.on_ground = false;
-  Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
+  Simulator sim(hovering_at(0.5), CameraInfo{}, CameraInfo{}, nullptr);
   PositionController pid;
   Setpoint sp{{1.2, 0.0, 1.0}, deg2rad(40)};
   double max_x = 0;
@@ -81,13 +86,9 @@ TEST(PositionController, ReachesAWaypointInTheSimulator) {
 // Root-mean-square horizontal distance from a set-point held for 20 s in gusts (truth as the
 // state, after the first 2 s), with the default or the final stage's gains.
 double hold_rms_m(bool fine, std::uint64_t seed) {
-  SimParams p;
+  SimParams p = hovering_at(0.6);
   p.seed = seed;
-  p.render_frames = false;
   p.wind.gust_std_mps = 0.08;  // the top of eval land's range
-  p.start.p_world_m = {0, 0, 0.6};
-  p.start.flight_state = FlightState::kHovering;
-  p.start.on_ground = false;
   Simulator sim(p, CameraInfo{}, CameraInfo{}, nullptr);
   PositionController pid;
   const Setpoint sp{{0.0, 0.0, 0.6}, 0.0};
