@@ -186,9 +186,11 @@ class FakeDrone {
       std::uint32_t frame_number = 0;
       while (running_) {
         bool bottom = false;
+        TimeNs t_capture = 0;
         {
           std::lock_guard lock(mutex_);
           bottom = bottom_;
+          t_capture = now();  // stamped when the picture is taken, as the drone does
           if (force_idr_) (*enc)->request_keyframe();
           force_idr_ = false;
         }
@@ -201,7 +203,7 @@ class FakeDrone {
           h.encoded_width = h.display_width = static_cast<std::uint16_t>(ep.width);
           h.encoded_height = h.display_height = static_cast<std::uint16_t>(ep.height);
           h.frame_number = ++frame_number;
-          h.timestamp_ms = static_cast<std::uint32_t>(now() / kNsPerMs + 1000 * 1000);
+          h.timestamp_ms = static_cast<std::uint32_t>(t_capture / kNsPerMs + 1000 * 1000);
           h.frame_type =
               static_cast<std::uint8_t>(pk.keyframe ? PaveFrameType::kIdr : PaveFrameType::kP);
           ok = ok && conn->send_all(encode_pave(h, pk.data), 1000);

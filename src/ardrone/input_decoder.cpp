@@ -2,6 +2,8 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+
 namespace alight::ardrone {
 
 const char* video_channel_value(CameraId id) { return id == CameraId::kFront ? "0" : "1"; }
@@ -88,13 +90,19 @@ std::vector<VideoFrame> InputDecoder::on_video_frame(const PaveHeader& header,
                                                      TimeNs t_arrival_ns) {
   const TimeNs ts_ns = static_cast<TimeNs>(header.timestamp_ms) * kNsPerMs;
   TimeNs t_capture = video_clock_.on_arrival(ts_ns, t_arrival_ns);
+  TimeNs t_latest_capture = t_arrival_ns;  // no later than its arrival, whatever the clocks say
   if (auto g = navdata_clock_.to_ground(ts_ns);
-      g && *g <= t_arrival_ns && t_arrival_ns - *g <= kNsPerSecond)
+      g && *g <= t_arrival_ns && t_arrival_ns - *g <= kNsPerSecond) {
     t_capture = *g;  // the PaVE timestamp and the navdata time share the drone's clock
+    t_latest_capture = std::min(*navdata_clock_.latest_ground(ts_ns), t_arrival_ns);
+  }
   stats_.video_delay_ms = ns_to_ms(t_arrival_ns - t_capture);
 
   std::vector<VideoFrame> out;
-  if (switch_phase_ == SwitchPhase::kAwaitAck && t_capture >= switch_sent_ns_) {
+  // Whether a frame may show the new camera is decided on its latest possible capture time: the
+  // estimate t_capture can be early by half the width of the round trip that bounds the clock
+  // offset (tens of ms on a loaded link), enough to call a new picture an old one.
+  if (switch_phase_ == SwitchPhase::kAwaitAck && t_latest_capture >= switch_sent_ns_) {
     // The drone may already stream the new camera while its ack is still on the way (the video
     // link can be faster than the navdata one): neither label is safe, so the frame is dropped.
     // Without an ack for switch_give_up_ns, the switch is taken as done, the IDR wait follows.

@@ -76,6 +76,35 @@ TEST(InputDecoder, AFrameThatOvertakesTheSwitchAckIsNeverMislabelled) {
   EXPECT_EQ(link.decoder.stats().frames_delivered, 2u);
 }
 
+// GIVEN a clock whose offset estimate is 14 ms early (a slow first round trip: its lower bound is
+// 30 ms below the truth, the arrivals' upper bound 2 ms above) WHEN a picture captured 1 ms after
+// the switch's CONFIG went out arrives before the ack THEN it is dropped, not labelled as the
+// front camera (the estimated capture time, 87 ms, is before the CONFIG; the latest possible one
+// is not); a picture captured 3 ms before the CONFIG still keeps the front label.
+TEST(InputDecoder, AnEarlyClockEstimateDoesNotMislabelANewPicture) {
+  Link link;
+  for (int i = 0; i <= 12; ++i) link.navdata(ms(5.0 * i), false);
+  AtEncoder encoder;
+  link.decoder.on_at_sent(encoder.config("general:navdata_demo", "FALSE"), ms(60));
+  for (int i = 13; i <= 17; ++i) link.navdata(ms(5.0 * i), false);
+  link.navdata(ms(90), true);  // received at 60 ms, acknowledged only in the packet of 90 ms
+  link.navdata(ms(95), false);
+  ASSERT_TRUE(link.decoder.stats().navdata_round_trip);
+
+  link.send_switch(CameraId::kBottom, ms(100));
+  auto before = link.frame(ms(97), ms(99), false);
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_EQ(before[0].camera, CameraId::kFront);
+  EXPECT_NEAR(ns_to_ms(before[0].t_capture_ns), 83.0, 0.5);  // the early estimate itself
+
+  EXPECT_TRUE(link.frame(ms(101), ms(103), true).empty());
+  EXPECT_EQ(link.decoder.stats().frames_dropped, 1u);
+  link.navdata(ms(105), true);
+  auto first = link.frame(ms(110), ms(112), true);
+  ASSERT_EQ(first.size(), 1u);
+  EXPECT_EQ(first[0].camera, CameraId::kBottom);
+}
+
 // GIVEN a switch whose ack never arrives WHEN the give-up time has passed THEN the next IDR
 // starts the new camera's label (the stream does not stay dark forever).
 TEST(InputDecoder, ASwitchWithoutAckGivesUpWaiting) {

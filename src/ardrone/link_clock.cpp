@@ -52,4 +52,9 @@ std::optional<TimeNs> LinkClock::to_ground(TimeNs drone_ns) const {
   return unwrap(drone_ns) + *offset_ns();
 }
 
+std::optional<TimeNs> LinkClock::latest_ground(TimeNs drone_ns) const {
+  if (!upper_ns_) return std::nullopt;
+  return unwrap(drone_ns) + *upper_ns_;
+}
+
 }  // namespace alight::ardrone

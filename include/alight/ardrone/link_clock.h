@@ -42,6 +42,10 @@ class LinkClock {
   /// Ground time of a drone time (raw, unwrapped against the last arrival); nullopt before the
   /// first arrival.
   std::optional<TimeNs> to_ground(TimeNs drone_ns) const;
+  /// The latest ground time a message stamped drone_ns can have been captured at (drone time
+  /// plus the upper bound of theta): what a decision that must not call a late message early
+  /// uses, since to_ground() can be early by half the round trip's width.
+  std::optional<TimeNs> latest_ground(TimeNs drone_ns) const;
   bool synced() const { return upper_ns_.has_value(); }
   bool has_round_trip() const { return lower_ns_.has_value(); }
   /// The last message's estimated delay (arrival - capture), ns.
