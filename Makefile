@@ -4,7 +4,7 @@ BUILD_DIR := build/$(PRESET)
 ALIGHT := $(BUILD_DIR)/apps/alight/alight
 JOBS ?= $(shell nproc)
 
-.PHONY: all deps configure build run test bench fuzz fuzz-build fuzz-smoke format clean
+.PHONY: all deps configure build run test bench eval-photos fuzz fuzz-build fuzz-smoke format clean
 
 all: build
 
@@ -45,6 +45,12 @@ fuzz-smoke:
 
 bench: build
 	$(ALIGHT) bench detect
+
+# The bare ellipse detector beside OpenCV's EdgeDrawing on labelled photographs; the pictures come
+# with Debian's opencv-doc (data/photos/opencv_samples.yaml has the labels).
+eval-photos: build
+	@bash scripts/install-deps.sh opencv-doc
+	$(ALIGHT) eval ellipses
 
 format:
 	@find include src apps bench -name '*.h' -o -name '*.cpp' | xargs clang-format -i

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages alight needs, only those that are missing. Idempotent.
+# Extra packages for one task come as arguments (`make eval-photos` asks for opencv-doc).
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config clang
@@ -7,6 +8,7 @@ packages=(
   libavcodec-dev libavutil-dev libswscale-dev libx264-dev
   libcli11-dev libspdlog-dev libfmt-dev nlohmann-json3-dev libyaml-cpp-dev
   libgtest-dev libgmock-dev libbenchmark-dev libplplot-dev plplot-driver-cairo
+ "$@"
 )
 missing=()
 for p in "${packages[@]}"; do

@@ -1,0 +1,162 @@
+// The photograph evaluation's parts on known geometry: EdgeDrawing's output convention, the
+// overlap measure against the closed form for two circles, the one-to-one matching, and the truth
+// file's errors.
+#include "alight/perception/photo_eval.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <numbers>
+#include <opencv2/imgproc.hpp>
+
+namespace alight::eval {
+namespace {
+
+Ellipse make(double cx, double cy, double a, double b, double theta_deg) {
+  Ellipse e;
+  e.cx = cx;
+  e.cy = cy;
+  e.a = a;
+  e.b = b;
+  e.theta = theta_deg * std::numbers::pi / 180.0;
+  return e;
+}
+
+// GIVEN a grey image with a dark, tilted ellipse outline and a circle drawn at known parameters
+// WHEN EdgeDrawing runs THEN its output, converted, overlaps each drawn shape by >= 0.9 (a wrong
+// reading of its Vec6d, e.g. axes without the radius term or the angle in radians, does not).
+TEST(PhotoEval, EdgeDrawingsOutputIsReadAsSemiAxesAndDegrees) {
+  cv::Mat img(240, 320, CV_8UC1, cv::Scalar(200));
+  const Ellipse tilted = make(110, 120, 60, 30, 25);
+  const Ellipse circle = make(250, 110, 35, 35, 0);
+  cv::ellipse(img, cv::Point2d(tilted.cx, tilted.cy), cv::Size2d(tilted.a, tilted.b), 25, 0, 360,
+              cv::Scalar(40), 2, cv::LINE_AA);
+  cv::circle(img, cv::Point(250, 110), 35, cv::Scalar(40), 2, cv::LINE_AA);
+  const std::vector<Ellipse> found = edge_drawing_ellipses(img);
+  for (const Ellipse& truth : {tilted, circle}) {
+    double best = 0;
+    for (const Ellipse& e : found) best = std::max(best, ellipse_iou(truth, e));
+    EXPECT_GT(best, 0.9) << "shape at " << truth.cx << ", " << truth.cy;
+  }
+  // The same converter on hand-made vectors: a circle (r > 0) and an ellipse given b > a.
+  const Ellipse c = from_edge_drawing({10, 20, 5, 0, 0, 0});
+  EXPECT_DOUBLE_EQ(c.a, 5);
+  EXPECT_DOUBLE_EQ(c.b, 5);
+  const Ellipse e = from_edge_drawing({10, 20, 0, 4, 9, 30});
+  EXPECT_DOUBLE_EQ(e.a, 9);
+  EXPECT_DOUBLE_EQ(e.b, 4);
+  EXPECT_NEAR(e.theta * 180 / std::numbers::pi, -60, 1e-9);  // 30 + 90, folded into (-90, 90]
+}
+
+// GIVEN two circles of radius r whose centres are d apart WHEN their overlap is counted THEN it is
+// the closed form's (the lens area over the union) within 1 %.
+TEST(PhotoEval, OverlapOfTwoCirclesMatchesTheClosedForm) {
+  const double r = 10;
+  for (const double d : {0.0, 2.0, 5.0, 10.0, 15.0}) {
+    const double lens = 2 * r * r * std::acos(d / (2 * r)) - 0.5 * d * std::sqrt(4 * r * r - d * d);
+    const double expected = lens / (2 * std::numbers::pi * r * r - lens);
+    EXPECT_NEAR(ellipse_iou(make(50, 50, r, r, 0), make(50 + d, 50, r, r, 0)), expected, 0.01) << d;
+  }
+  EXPECT_EQ(ellipse_iou(make(0, 0, 5, 5, 0), make(30, 0, 5, 5, 0)), 0.0);
+  // The same ellipse described with its axes swapped and turned by 90 degrees.
+  EXPECT_NEAR(ellipse_iou(make(0, 0, 20, 8, 10), make(0, 0, 8, 20, 100)), 1.0, 0.01);
+  // A 90-degree turn of a 2:1 ellipse: intersection 4 atan(1/2) a b over pi a b + the rest.
+  const double inter = 4 * 20 * 10 * std::atan(0.5);
+  EXPECT_NEAR(ellipse_iou(make(0, 0, 20, 10, 0), make(0, 0, 20, 10, 90)),
+              inter / (2 * std::numbers::pi * 200 - inter), 0.01);
+}
+
+// GIVEN two labelled ellipses and three detections (one on the first, a near-duplicate of it, one
+// elsewhere) WHEN matched THEN one is true and two are false: a truth ellipse counts once.
+TEST(PhotoEval, EachTruthEllipseIsMatchedOnce) {
+  const std::vector<Ellipse> truth = {make(50, 50, 20, 10, 0), make(150, 50, 15, 15, 0)};
+  const std::vector<Ellipse> found = {make(51, 50, 20, 10, 2), make(50, 50, 20, 10, 0),
+                                      make(100, 120, 10, 5, 0)};
+  std::vector<int> f2t;
+  const MatchCount m = match_ellipses(truth, found, 0.8, &f2t);
+  EXPECT_EQ(m.truth, 2);
+  EXPECT_EQ(m.found, 3);
+  EXPECT_EQ(m.true_pos, 1);
+  EXPECT_EQ(m.false_pos, 2);
+  ASSERT_EQ(f2t.size(), 3u);
+  EXPECT_EQ(f2t[1], 0);  // the exact one wins
+  EXPECT_EQ(f2t[0], -1);
+  EXPECT_EQ(f2t[2], -1);
+  // The one elsewhere on an ignored structure: neither found nor false.
+  const MatchCount mi = match_ellipses(truth, found, 0.8, &f2t, {make(100.5, 120, 10, 5, 1)});
+  EXPECT_EQ(mi.true_pos, 1);
+  EXPECT_EQ(mi.false_pos, 1);
+  EXPECT_EQ(mi.ignored, 1);
+  EXPECT_EQ(f2t[2], -2);
+}
+
+std::string write_temp(const std::string& name, const std::string& text) {
+  const auto p = std::filesystem::temp_directory_path() / name;
+  std::ofstream(p) << text;
+  return p.string();
+}
+
+// GIVEN truth files, good and broken WHEN loaded THEN the good one gives its ellipses (a >= b, theta
+// in radians), each broken one a one-line error that names the file.
+TEST(PhotoEval, TruthFilesLoadOrGiveOneLineErrors) {
+  const std::string good = write_temp("alight_photo_truth_good.yaml", R"(source_dir: /tmp
+min_iou: 0.75
+images:
+  - file: a.png
+    note: two coins
+    ellipses:
+      - [10, 20, 8, 5, 30]
+      - [40, 20, 6, 6, 0]
+    ignore:
+      - [70, 20, 3, 2, 0]
+  - file: b.png
+)");
+  auto set = load_photo_truth(good);
+  ASSERT_TRUE(set.ok()) << set.error();
+  EXPECT_EQ(set->source_dir, "/tmp");
+  EXPECT_DOUBLE_EQ(set->min_iou, 0.75);
+  ASSERT_EQ(set->images.size(), 2u);
+  ASSERT_EQ(set->images[0].ellipses.size(), 2u);
+  EXPECT_NEAR(set->images[0].ellipses[0].theta, 30 * std::numbers::pi / 180, 1e-12);
+  EXPECT_EQ(set->images[0].ignore.size(), 1u);
+  EXPECT_TRUE(set->images[1].ellipses.empty());
+
+  const std::vector<std::pair<std::string, std::string>> broken = {
+      {"images: [{file: a.png, ellipses: [[1, 2, 3, 4, 0]]}]", "a >= b"},
+      {"images: [{file: a.png, ellipses: [[1, 2, 3]]}]", "[cx, cy, a, b, theta_deg]"},
+      {"images: [{file: a.png, colour: red}]", "unknown key 'colour'"},
+      {"images: [{file: a.png}, {file: a.png}]", "listed twice"},
+      {"min_iou: 2\nimages: []", "min_iou"},
+      {"images: {a: 1", "not YAML"},
+  };
+  for (const auto& [text, what] : broken) {
+    auto r = load_photo_truth(write_temp("alight_photo_truth_bad.yaml", text));
+    ASSERT_FALSE(r.ok()) << text;
+    EXPECT_NE(r.error().find(what), std::string::npos) << r.error();
+    EXPECT_NE(r.error().find("alight_photo_truth_bad.yaml"), std::string::npos) << r.error();
+    EXPECT_EQ(r.error().find('\n'), std::string::npos) << r.error();
+  }
+  auto missing = load_photo_truth("/nonexistent/truth.yaml");
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().find("cannot open"), std::string::npos);
+}
+
+// GIVEN the shipped labels WHEN loaded THEN they parse, every image has a note, and the pictures
+// with ellipses hold the 25 labelled at the time of writing (a change must be deliberate).
+TEST(PhotoEval, TheShippedLabelsLoad) {
+  auto set = load_photo_truth(std::string(ALIGHT_DATA_DIR) + "/photos/opencv_samples.yaml");
+  ASSERT_TRUE(set.ok()) << set.error();
+  int ellipses = 0;
+  for (const PhotoTruth& t : set->images) {
+    EXPECT_FALSE(t.note.empty()) << t.file;
+    ellipses += int(t.ellipses.size());
+  }
+  EXPECT_EQ(set->images.size(), 21u);
+  EXPECT_EQ(ellipses, 25);
+  EXPECT_DOUBLE_EQ(set->min_iou, 0.8);
+}
+
+}  // namespace
+}  // namespace alight::eval
