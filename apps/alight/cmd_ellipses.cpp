@@ -22,6 +22,7 @@ struct EllipsesOptions {
   bool stats = false;
   bool debug = false;
   std::string overlay_dir;
+  double max_residual = EllipseParams{}.max_residual;
 };
 
 void draw_overlay(const cv::Mat& gray, const std::vector<Ellipse>& found, const std::string& path,
@@ -62,7 +63,10 @@ void draw_overlay(const cv::Mat& gray, const std::vector<Ellipse>& found, const 
 
 int run_ellipses(const EllipsesOptions& opt) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);  // our own error lines
-  EllipseDetector detector;
+  EllipseParams params;
+  params.max_residual = opt.max_residual;
+  if (auto e = params.validate(); !e.empty()) return fail(e);
+  EllipseDetector detector(params);
   int status = 0;
   if (!opt.overlay_dir.empty()) {
     std::error_code ec;
@@ -146,6 +150,11 @@ const CommandRegistrar kRegistrar{
       cmd->add_flag("--json", opt->json, "One JSON line per image");
       cmd->add_option("--overlay", opt->overlay_dir,
                       "Write <DIR>/<name>_ellipses.png with the ellipses drawn");
+      cmd->add_option("--max-residual", opt->max_residual,
+                      "Keep ellipses whose ElliFit residual rho is below this (the paper's 0.075; "
+                      "0.045 trades a few true ellipses for far fewer false ones on photographs, "
+                      "see README)")
+          ->capture_default_str();
       cmd->add_flag("--stats", opt->stats, "Per-step timings and counts on stderr");
       cmd->add_flag("--debug", opt->debug, "Overlay also shows edges and arcs (with --overlay)");
       cmd->callback([run, opt] { *run = [opt] { return run_ellipses(*opt); }; });

@@ -25,6 +25,7 @@ struct EvalEllipsesOptions {
   std::string truth = std::string(ALIGHT_DATA_DIR) + "/photos/opencv_samples.yaml";
   std::string source_dir;  // overrides the truth file's
   int repeat = 5;
+  double max_residual = EllipseParams{}.max_residual;  // the paper's rho (0.075)
   std::string overlay_dir;
   bool detections = false;
   bool json = false;
@@ -88,7 +89,10 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     if (ec) return fail(fmt::format("cannot create {}: {}", opt.overlay_dir, ec.message()));
   }
 
-  EllipseDetector ours;
+  EllipseParams params;
+  params.max_residual = opt.max_residual;
+  if (auto e = params.validate(); !e.empty()) return fail(e);
+  EllipseDetector ours(params);
   int status = 0, evaluated = 0;
   eval::MatchCount total_ours, total_ed;
   std::vector<double> ms_ours, ms_ed;
@@ -155,8 +159,10 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
         for (auto [name, r] : {std::pair{"ours", &a}, std::pair{"ED", &b}})
           for (size_t i = 0; i < r->found.size(); ++i) {
             const Ellipse& e = r->found[i];
-            fmt::print("    {:<4} {:>2}: [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}] {}\n", name, i,
-                       e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI,
+            fmt::print("    {:<4} {:>2}: [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}] res {:.3f} cover {:.2f} "
+                       "support {:>3} {}\n",
+                       name, i, e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI, e.residual, e.coverage,
+                       e.support,
                        r->match[i] >= 0    ? fmt::format("= truth {}", r->match[i])
                        : r->match[i] == -1 ? std::string("false")
                                            : std::string("ignored"));
@@ -283,6 +289,9 @@ const CommandRegistrar kRegistrar{
       cmd->add_option("--truth", opt->truth, "Truth file (YAML: source_dir, min_iou, images)")
           ->capture_default_str();
       cmd->add_option("--images", opt->source_dir, "Directory of the images (default: the truth file's source_dir)");
+      cmd->add_option("--max-residual", opt->max_residual,
+                      "Our detector's residual threshold (ElliFit rho; the paper's 0.075 by default)")
+          ->capture_default_str();
       cmd->add_option("--repeat", opt->repeat, "Timed runs per image and detector (the median counts)")
           ->capture_default_str();
       cmd->add_option("--overlay", opt->overlay_dir,
