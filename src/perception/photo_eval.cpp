@@ -133,7 +133,9 @@ double ellipse_iou(const Ellipse& x, const Ellipse& y) {
   if (x.cx + hx.x < y.cx - hy.x || y.cx + hy.x < x.cx - hx.x || x.cy + hx.y < y.cy - hy.y ||
       y.cy + hy.y < x.cy - hx.y)
     return 0.0;
-  const double step = std::min(x.b, y.b) / 20.0;
+  // 20 samples across the smaller minor axis, but at most 400 along the box's longer side (a
+  // degenerate, needle-thin detection must not take minutes).
+  const double step = std::max(std::min(x.b, y.b) / 20.0, std::max(x1 - x0, y1 - y0) / 400.0);
   long both = 0, either = 0;
   for (double py = y0 + 0.5 * step; py < y1; py += step)
     for (double px = x0 + 0.5 * step; px < x1; px += step) {

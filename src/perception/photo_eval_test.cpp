@@ -60,6 +60,10 @@ TEST(PhotoEval, OverlapOfTwoCirclesMatchesTheClosedForm) {
     EXPECT_NEAR(ellipse_iou(make(50, 50, r, r, 0), make(50 + d, 50, r, r, 0)), expected, 0.01) << d;
   }
   EXPECT_EQ(ellipse_iou(make(0, 0, 5, 5, 0), make(30, 0, 5, 5, 0)), 0.0);
+  // A needle-thin ellipse across a large one: bounded work, a small overlap.
+  const double needle = ellipse_iou(make(0, 0, 2000, 1e-3, 0), make(0, 0, 50, 50, 0));
+  EXPECT_GE(needle, 0.0);
+  EXPECT_LT(needle, 0.01);
   // The same ellipse described with its axes swapped and turned by 90 degrees.
   EXPECT_NEAR(ellipse_iou(make(0, 0, 20, 8, 10), make(0, 0, 8, 20, 100)), 1.0, 0.01);
   // A 90-degree turn of a 2:1 ellipse: intersection 4 atan(1/2) a b over pi a b + the rest.

@@ -48,7 +48,8 @@ Ellipse from_edge_drawing(const cv::Vec6d& v);
 std::vector<Ellipse> edge_drawing_ellipses(const cv::Mat& gray);
 
 /// Area of intersection over area of union of two ellipses, counted on a grid fine enough for
-/// 1 % accuracy (at least 20 samples across the smaller minor axis); 0 for disjoint boxes.
+/// 1 % accuracy (20 samples across the smaller minor axis, at most 400 along the union's bounding
+/// box, so coarser for needle-thin ellipses); 0 for disjoint boxes.
 double ellipse_iou(const Ellipse& x, const Ellipse& y);
 
 struct MatchCount {
