@@ -152,8 +152,8 @@ const CommandRegistrar kRegistrar{
                       "Write <DIR>/<name>_ellipses.png with the ellipses drawn");
       cmd->add_option("--max-residual", opt->max_residual,
                       "Keep ellipses whose ElliFit residual rho is below this (the paper's 0.075; "
-                      "0.045 trades a few true ellipses for far fewer false ones on photographs, "
-                      "see README)")
+                      "on the labelled photographs of `make eval-photos` 0.05 finds 19 of 25 with 4 "
+                      "false, against 21 with 34: see README)")
           ->capture_default_str();
       cmd->add_flag("--stats", opt->stats, "Per-step timings and counts on stderr");
       cmd->add_flag("--debug", opt->debug, "Overlay also shows edges and arcs (with --overlay)");

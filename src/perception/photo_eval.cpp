@@ -37,12 +37,17 @@ cv::Point2d half_box(const Ellipse& e) {
   return {std::hypot(e.a * c, e.b * s), std::hypot(e.a * s, e.b * c)};
 }
 
-bool inside(const Ellipse& e, double x, double y) {
-  const double c = std::cos(e.theta), s = std::sin(e.theta);
-  const double dx = x - e.cx, dy = y - e.cy;
-  const double u = (c * dx + s * dy) / e.a, v = (-s * dx + c * dy) / e.b;
-  return u * u + v * v <= 1.0;
-}
+// Point-in-ellipse test with the rotation computed once.
+struct InsideTest {
+  explicit InsideTest(const Ellipse& e)
+      : cx(e.cx), cy(e.cy), c(std::cos(e.theta)), s(std::sin(e.theta)), inv_a(1 / e.a), inv_b(1 / e.b) {}
+  bool operator()(double x, double y) const {
+    const double dx = x - cx, dy = y - cy;
+    const double u = (c * dx + s * dy) * inv_a, v = (-s * dx + c * dy) * inv_b;
+    return u * u + v * v <= 1.0;
+  }
+  double cx, cy, c, s, inv_a, inv_b;
+};
 
 }  // namespace
 
@@ -136,10 +141,11 @@ double ellipse_iou(const Ellipse& x, const Ellipse& y) {
   // 20 samples across the smaller minor axis, but at most 400 along the box's longer side (a
   // degenerate, needle-thin detection must not take minutes).
   const double step = std::max(std::min(x.b, y.b) / 20.0, std::max(x1 - x0, y1 - y0) / 400.0);
+  const InsideTest in_x_test(x), in_y_test(y);
   long both = 0, either = 0;
   for (double py = y0 + 0.5 * step; py < y1; py += step)
     for (double px = x0 + 0.5 * step; px < x1; px += step) {
-      const bool in_x = inside(x, px, py), in_y = inside(y, px, py);
+      const bool in_x = in_x_test(px, py), in_y = in_y_test(px, py);
       both += in_x && in_y;
       either += in_x || in_y;
     }
