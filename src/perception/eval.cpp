@@ -13,12 +13,12 @@
 #include <mutex>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
-#include <opencv2/ximgproc/edge_drawing.hpp>
 #include <thread>
 
 #include "alight/camera/mount.h"
 #include "alight/core/landpad_design.h"
 #include "alight/core/pad_yaw.h"
+#include "alight/perception/photo_eval.h"
 #include "alight/pose/circle_pose.h"
 #include "alight/render/renderer.h"
 
@@ -845,21 +845,16 @@ Summary summarize(const std::vector<FrameResult>& frames) {
 
 std::vector<double> time_edge_drawing(const std::vector<cv::Mat>& images, std::size_t* ellipses,
                                       int warmup) {
-  auto ed = cv::ximgproc::createEdgeDrawing();
-  std::vector<cv::Vec6d> found;
-  for (int i = 0; i < warmup && !images.empty(); ++i) {
-    ed->detectEdges(images[static_cast<std::size_t>(i) % images.size()]);
-    ed->detectEllipses(found);
-  }
+  for (int i = 0; i < warmup && !images.empty(); ++i)
+    edge_drawing_ellipses(images[static_cast<std::size_t>(i) % images.size()]);
   std::vector<double> ms;
   std::size_t count = 0;
   for (const cv::Mat& img : images) {
     const auto t0 = std::chrono::steady_clock::now();
-    ed->detectEdges(img);
-    ed->detectEllipses(found);
+    const std::size_t n = edge_drawing_ellipses(img).size();
     ms.push_back(
         std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    count += found.size();
+    count += n;
   }
   if (ellipses) *ellipses = count;
   return ms;

@@ -123,10 +123,7 @@ std::vector<Ellipse> edge_drawing_ellipses(const cv::Mat& gray) {
   ed->detectEllipses(found);
   std::vector<Ellipse> out;
   out.reserve(found.size());
-  for (const cv::Vec6d& v : found) {
-    const Ellipse e = from_edge_drawing(v);
-    if (e.b > 0 && std::isfinite(e.cx) && std::isfinite(e.cy)) out.push_back(e);
-  }
+  for (const cv::Vec6d& v : found) out.push_back(from_edge_drawing(v));  // as found: all counted
   return out;
 }
 
