@@ -46,11 +46,14 @@ fuzz-smoke:
 bench: build
 	$(ALIGHT) bench detect
 
-# The bare ellipse detector beside OpenCV's EdgeDrawing on labelled photographs; the pictures come
-# with Debian's opencv-doc (data/photos/opencv_samples.yaml has the labels).
+# The bare ellipse detector beside OpenCV's EdgeDrawing on labelled photographs: the pictures of
+# Debian's opencv-doc (installed; labels in data/photos/opencv_samples.yaml), then the held-out
+# pictures of python3-skimage (unpacked into build/photos, not installed; skimage_samples.yaml).
 eval-photos: build
 	@bash scripts/install-deps.sh opencv-doc
+	@bash scripts/fetch-skimage-photos.sh build/photos
 	$(ALIGHT) eval ellipses
+	$(ALIGHT) eval ellipses --truth data/photos/skimage_samples.yaml
 
 format:
 	@find include src apps bench -name '*.h' -o -name '*.cpp' | xargs clang-format -i

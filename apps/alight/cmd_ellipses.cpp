@@ -23,6 +23,7 @@ struct EllipsesOptions {
   bool debug = false;
   std::string overlay_dir;
   double max_residual = EllipseParams{}.max_residual;
+  bool paper_validation = false;
 };
 
 void draw_overlay(const cv::Mat& gray, const std::vector<Ellipse>& found, const std::string& path,
@@ -65,6 +66,10 @@ int run_ellipses(const EllipsesOptions& opt) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);  // our own error lines
   EllipseParams params;
   params.max_residual = opt.max_residual;
+  if (opt.paper_validation) {
+    params.min_normal_coverage = 0;
+    params.max_gradient_deviation = 1;
+  }
   if (auto e = params.validate(); !e.empty()) return fail(e);
   EllipseDetector detector(params);
   int status = 0;
@@ -113,13 +118,17 @@ int run_ellipses(const EllipsesOptions& opt) {
       fmt::print("{}: {}x{}, {} ellipse(s), {:.2f} ms\n", path, gray.cols, gray.rows, found.size(),
                  ms);
       if (!found.empty())
-        fmt::print("  {:>3} {:>9} {:>9} {:>8} {:>8} {:>9} {:>8} {:>6} {:>7}\n", "#", "cx", "cy",
-                   "a", "b", "theta_deg", "residual", "cover", "support");
+        fmt::print("  {:>3} {:>9} {:>9} {:>8} {:>8} {:>9} {:>8} {:>6} {:>6} {:>6} {:>7}\n", "#",
+                   "cx", "cy", "a", "b", "theta_deg", "residual", "cover", "normal", "grad",
+                   "support");
       for (size_t i = 0; i < found.size(); ++i) {
         const Ellipse& e = found[i];
-        fmt::print("  {:>3} {:>9.2f} {:>9.2f} {:>8.2f} {:>8.2f} {:>9.2f} {:>8.4f} {:>6.2f} {:>7}\n",
-                   i, e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI, e.residual, e.coverage,
-                   e.support);
+        fmt::print(
+            "  {:>3} {:>9.2f} {:>9.2f} {:>8.2f} {:>8.2f} {:>9.2f} {:>8.4f} {:>6.2f} {:>6.2f} "
+            "{:>6.3f} "
+            "{:>7}\n",
+            i, e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI, e.residual, e.coverage,
+            e.normal_coverage, e.gradient_deviation, e.support);
       }
     }
     if (opt.stats) {
@@ -152,9 +161,11 @@ const CommandRegistrar kRegistrar{
                       "Write <DIR>/<name>_ellipses.png with the ellipses drawn");
       cmd->add_option("--max-residual", opt->max_residual,
                       "Keep ellipses whose ElliFit residual rho is below this (the paper's 0.075; "
-                      "on the labelled photographs of `make eval-photos` 0.05 finds 19 of 25 with 4 "
-                      "false, against 21 with 34: see README)")
+                      "`make eval-photos` measures others, see README)")
           ->capture_default_str();
+      cmd->add_flag("--paper-validation", opt->paper_validation,
+                    "The paper's validation alone: without the normal-coverage and gradient checks "
+                    "that keep texture out on photographs (the landpad pipeline's setting)");
       cmd->add_flag("--stats", opt->stats, "Per-step timings and counts on stderr");
       cmd->add_flag("--debug", opt->debug, "Overlay also shows edges and arcs (with --overlay)");
       cmd->callback([run, opt] { *run = [opt] { return run_ellipses(*opt); }; });

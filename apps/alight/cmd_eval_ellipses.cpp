@@ -26,6 +26,7 @@ struct EvalEllipsesOptions {
   std::string source_dir;  // overrides the truth file's
   int repeat = 5;
   double max_residual = EllipseParams{}.max_residual;  // the paper's rho (0.075)
+  bool paper_validation = false;  // without the two photograph checks (detector.h)
   std::string overlay_dir;
   bool detections = false;
   bool json = false;
@@ -69,7 +70,8 @@ void draw(cv::Mat& img, const Ellipse& e, const cv::Scalar& colour, int thicknes
 }
 
 nlohmann::json ellipse_json(const Ellipse& e) {
-  return {{"cx", e.cx}, {"cy", e.cy}, {"a", e.a}, {"b", e.b}, {"theta_deg", e.theta * 180.0 / M_PI}};
+  return {
+      {"cx", e.cx}, {"cy", e.cy}, {"a", e.a}, {"b", e.b}, {"theta_deg", e.theta * 180.0 / M_PI}};
 }
 
 int run_eval_ellipses(const EvalEllipsesOptions& opt) {
@@ -77,12 +79,19 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
   if (opt.repeat < 1) return fail("--repeat must be at least 1");
   auto set = eval::load_photo_truth(opt.truth);
   if (!set) return fail(set.error());
-  const std::string dir = opt.source_dir.empty() ? set->source_dir : opt.source_dir;
+  // A relative source_dir in the truth file is relative to the truth file's own directory.
+  std::string dir = opt.source_dir;
+  if (dir.empty() && !set->source_dir.empty()) {
+    const std::filesystem::path sd(set->source_dir);
+    dir = sd.is_absolute()
+              ? sd.string()
+              : (std::filesystem::path(opt.truth).parent_path() / sd).lexically_normal().string();
+  }
   std::error_code ec;
   if (!dir.empty() && !std::filesystem::is_directory(dir, ec))
     return fail(fmt::format(
-        "{}: no such directory (the photographs come with Debian's opencv-doc: `make eval-photos` "
-        "installs it and runs this)",
+        "{}: no such directory (the photographs come with Debian packages: `make eval-photos` "
+        "fetches them and runs this)",
         dir));
   if (!opt.overlay_dir.empty()) {
     std::filesystem::create_directories(opt.overlay_dir, ec);
@@ -91,6 +100,10 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
 
   EllipseParams params;
   params.max_residual = opt.max_residual;
+  if (opt.paper_validation) {
+    params.min_normal_coverage = 0;
+    params.max_gradient_deviation = 1;
+  }
   if (auto e = params.validate(); !e.empty()) return fail(e);
   EllipseDetector ours(params);
   int status = 0, evaluated = 0;
@@ -98,8 +111,10 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
   std::vector<double> ms_ours, ms_ed;
   nlohmann::json images = nlohmann::json::array();
   std::string draft = fmt::format(
-      "# Draft truth from `alight eval ellipses --draft`: every ellipse that either detector found\n"
-      "# (duplicates merged at IoU >= min_iou), numbered as in the overlay's p<i>. Delete the false\n"
+      "# Draft truth from `alight eval ellipses --draft`: every ellipse that either detector "
+      "found\n"
+      "# (duplicates merged at IoU >= min_iou), numbered as in the overlay's p<i>. Delete the "
+      "false\n"
       "# ones, add the missed ones, and say in each note what was labelled.\n"
       "source_dir: {}\nmin_iou: {}\nimages:\n",
       dir, set->min_iou);
@@ -107,8 +122,9 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     fmt::print("{:<24} {:>9} {:>5} | {:>5} {:>5} {:>8} | {:>5} {:>5} {:>8}\n", "image", "size",
                "truth", "ours", "false", "ms", "ED", "false", "ms");
   for (const eval::PhotoTruth& t : set->images) {
-    const std::filesystem::path p =
-        std::filesystem::path(t.file).is_absolute() ? std::filesystem::path(t.file) : std::filesystem::path(dir) / t.file;
+    const std::filesystem::path p = std::filesystem::path(t.file).is_absolute()
+                                        ? std::filesystem::path(t.file)
+                                        : std::filesystem::path(dir) / t.file;
     cv::Mat gray;
     try {
       gray = cv::imread(p.string(), cv::IMREAD_GRAYSCALE);
@@ -116,7 +132,8 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
       gray.release();
     }
     if (gray.empty()) {
-      status = fail(fmt::format("{}: cannot read image (missing, unreadable or corrupt)", p.string()));
+      status =
+          fail(fmt::format("{}: cannot read image (missing, unreadable or corrupt)", p.string()));
       continue;
     }
     ++evaluated;
@@ -134,11 +151,15 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     ms_ours.push_back(a.ms);
     ms_ed.push_back(b.ms);
     if (opt.json) {
-      nlohmann::json j = {{"image", t.file}, {"width", gray.cols}, {"height", gray.rows},
+      nlohmann::json j = {{"image", t.file},
+                          {"width", gray.cols},
+                          {"height", gray.rows},
                           {"truth", t.ellipses.size()}};
       for (auto [name, r] : {std::pair{"ours", &a}, std::pair{"edgedrawing", &b}}) {
-        nlohmann::json d = {{"found", r->count.found}, {"true", r->count.true_pos},
-                            {"false", r->count.false_pos}, {"ignored", r->count.ignored},
+        nlohmann::json d = {{"found", r->count.found},
+                            {"true", r->count.true_pos},
+                            {"false", r->count.false_pos},
+                            {"ignored", r->count.ignored},
                             {"ms", r->ms}};
         if (opt.detections) {
           d["ellipses"] = nlohmann::json::array();
@@ -159,13 +180,14 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
         for (auto [name, r] : {std::pair{"ours", &a}, std::pair{"ED", &b}})
           for (size_t i = 0; i < r->found.size(); ++i) {
             const Ellipse& e = r->found[i];
-            fmt::print("    {:<4} {:>2}: [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}] res {:.3f} cover {:.2f} "
-                       "support {:>3} {}\n",
-                       name, i, e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI, e.residual, e.coverage,
-                       e.support,
-                       r->match[i] >= 0    ? fmt::format("= truth {}", r->match[i])
-                       : r->match[i] == -1 ? std::string("false")
-                                           : std::string("ignored"));
+            fmt::print(
+                "    {:<4} {:>2}: [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}] res {:.3f} cover {:.2f} "
+                "normal {:.2f} grad {:.3f} support {:>3} {}\n",
+                name, i, e.cx, e.cy, e.a, e.b, e.theta * 180.0 / M_PI, e.residual, e.coverage,
+                e.normal_coverage, e.gradient_deviation, e.support,
+                r->match[i] >= 0    ? fmt::format("= truth {}", r->match[i])
+                : r->match[i] == -1 ? std::string("false")
+                                    : std::string("ignored"));
           }
     }
     // The union of both detectors' ellipses (ours first), for labelling.
@@ -194,8 +216,8 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
       draft += fmt::format("  - file: {}\n    note: \"\"\n    ellipses:\n", t.file);
       for (size_t i = 0; i < pool.size(); ++i) {
         const Ellipse& e = pool[i].first;
-        draft += fmt::format("      - [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}]  # p{} {}\n", e.cx, e.cy, e.a,
-                             e.b, e.theta * 180.0 / M_PI, i, pool[i].second);
+        draft += fmt::format("      - [{:.1f}, {:.1f}, {:.1f}, {:.1f}, {:.1f}]  # p{} {}\n", e.cx,
+                             e.cy, e.a, e.b, e.theta * 180.0 / M_PI, i, pool[i].second);
       }
     }
     if (!opt.overlay_dir.empty() && !opt.draft.empty()) {
@@ -219,14 +241,18 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
       cv::imwrite(out.string(), img);
     }
     if (!opt.overlay_dir.empty()) {
-      // Truth thick green, ignored thick yellow, ours red (index "o<i>"), EdgeDrawing blue ("e<i>").
+      // Truth thick green, ignored thick yellow, ours red (index "o<i>"), EdgeDrawing blue
+      // ("e<i>").
       cv::Mat img;
       cv::cvtColor(gray, img, cv::COLOR_GRAY2BGR);
       for (size_t i = 0; i < t.ellipses.size(); ++i) draw(img, t.ellipses[i], {0, 200, 0}, 3, "");
       for (const Ellipse& e : t.ignore) draw(img, e, {0, 200, 200}, 3, "");  // ignored: yellow
-      for (size_t i = 0; i < a.found.size(); ++i) draw(img, a.found[i], {0, 0, 255}, 1, fmt::format("o{}", i));
-      for (size_t i = 0; i < b.found.size(); ++i) draw(img, b.found[i], {255, 80, 0}, 1, fmt::format("e{}", i));
-      const auto out = std::filesystem::path(opt.overlay_dir) / (p.stem().string() + "_compare.png");
+      for (size_t i = 0; i < a.found.size(); ++i)
+        draw(img, a.found[i], {0, 0, 255}, 1, fmt::format("o{}", i));
+      for (size_t i = 0; i < b.found.size(); ++i)
+        draw(img, b.found[i], {255, 80, 0}, 1, fmt::format("e{}", i));
+      const auto out =
+          std::filesystem::path(opt.overlay_dir) / (p.stem().string() + "_compare.png");
       cv::imwrite(out.string(), img);
     }
   }
@@ -237,7 +263,9 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     if (!out) return fail(fmt::format("cannot write {}", opt.draft));
   }
 
-  auto recall = [](const eval::MatchCount& m) { return m.truth > 0 ? double(m.true_pos) / m.truth : 0.0; };
+  auto recall = [](const eval::MatchCount& m) {
+    return m.truth > 0 ? double(m.true_pos) / m.truth : 0.0;
+  };
   auto precision = [](const eval::MatchCount& m) {  // ignored detections count neither way
     const int judged = m.true_pos + m.false_pos;
     return judged > 0 ? double(m.true_pos) / judged : 1.0;
@@ -253,24 +281,25 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     nlohmann::json j = {{"images", images}, {"evaluated", evaluated}, {"min_iou", set->min_iou}};
     for (auto [name, m, med, sum] : {std::tuple{"ours", &total_ours, med_ours, sum_ours},
                                      std::tuple{"edgedrawing", &total_ed, med_ed, sum_ed}})
-      j[name] = {{"truth", m->truth}, {"found", m->found}, {"true", m->true_pos},
-                 {"false", m->false_pos}, {"ignored", m->ignored}, {"recall", recall(*m)}, {"precision", precision(*m)},
-                 {"ms_median", med}, {"ms_total", sum}};
+      j[name] = {{"truth", m->truth},          {"found", m->found},     {"true", m->true_pos},
+                 {"false", m->false_pos},      {"ignored", m->ignored}, {"recall", recall(*m)},
+                 {"precision", precision(*m)}, {"ms_median", med},      {"ms_total", sum}};
     j["edgedrawing_over_ours_time"] = sum_ours > 0 ? sum_ed / sum_ours : 0.0;
     j["targets_met"] = more && fewer_false && faster;
     fmt::print("{}\n", j.dump());
   } else {
-    fmt::print("\n{} photographs, {} labelled ellipses (IoU >= {:.2f} counts as found)\n", evaluated,
-               total_ours.truth, set->min_iou);
+    fmt::print("\n{} photographs, {} labelled ellipses (IoU >= {:.2f} counts as found)\n",
+               evaluated, total_ours.truth, set->min_iou);
     for (auto [name, m, med, sum] : {std::tuple{"ours       ", &total_ours, med_ours, sum_ours},
                                      std::tuple{"EdgeDrawing", &total_ed, med_ed, sum_ed}})
-      fmt::print("  {}: found {:>3} of {} (recall {:.3f}), false {:>3} (precision {:.3f}), {:.2f} ms "
-                 "median, {:.1f} ms in all\n",
-                 name, m->true_pos, m->truth, recall(*m), m->false_pos, precision(*m), med, sum);
+      fmt::print(
+          "  {}: found {:>3} of {} (recall {:.3f}), false {:>3} (precision {:.3f}), {:.2f} ms "
+          "median, {:.1f} ms in all\n",
+          name, m->true_pos, m->truth, recall(*m), m->false_pos, precision(*m), med, sum);
     fmt::print("  EdgeDrawing's time over ours: {:.2f}x\n", sum_ours > 0 ? sum_ed / sum_ours : 0.0);
     fmt::print("Targets (issue 2, the bare detector on photographs):\n");
-    fmt::print("  [{}] at least as many ellipses as EdgeDrawing   {} >= {}\n", more ? "pass" : "FAIL",
-               total_ours.true_pos, total_ed.true_pos);
+    fmt::print("  [{}] at least as many ellipses as EdgeDrawing   {} >= {}\n",
+               more ? "pass" : "FAIL", total_ours.true_pos, total_ed.true_pos);
     fmt::print("  [{}] no more false ones                        {} <= {}\n",
                fewer_false ? "pass" : "FAIL", total_ours.false_pos, total_ed.false_pos);
     fmt::print("  [{}] less time per image                       {:.1f} < {:.1f} ms in all\n",
@@ -281,26 +310,36 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
 
 const CommandRegistrar kRegistrar{
     "32-eval-ellipses", [](CLI::App& app, std::function<int()>* run) {
-      CLI::App* eval = group_command(app, "eval", "Evaluations that print figures (detection, landing)");
-      auto* cmd = eval->add_subcommand(
-          "ellipses",
-          "The bare ellipse detector beside OpenCV's EdgeDrawing on photographs with hand-labelled ellipses");
+      CLI::App* eval =
+          group_command(app, "eval", "Evaluations that print figures (detection, landing)");
+      auto* cmd = eval->add_subcommand("ellipses",
+                                       "The bare ellipse detector beside OpenCV's EdgeDrawing on "
+                                       "photographs with hand-labelled ellipses");
       auto opt = std::make_shared<EvalEllipsesOptions>();
       cmd->add_option("--truth", opt->truth, "Truth file (YAML: source_dir, min_iou, images)")
           ->capture_default_str();
-      cmd->add_option("--images", opt->source_dir, "Directory of the images (default: the truth file's source_dir)");
-      cmd->add_option("--max-residual", opt->max_residual,
-                      "Our detector's residual threshold (ElliFit rho; the paper's 0.075 by default)")
+      cmd->add_option("--images", opt->source_dir,
+                      "Directory of the images (default: the truth file's source_dir)");
+      cmd->add_option(
+             "--max-residual", opt->max_residual,
+             "Our detector's residual threshold (ElliFit rho; the paper's 0.075 by default)")
           ->capture_default_str();
-      cmd->add_option("--repeat", opt->repeat, "Timed runs per image and detector (the median counts)")
+      cmd->add_flag(
+          "--paper-validation", opt->paper_validation,
+          "Our detector with the paper's validation alone (no normal-coverage and gradient "
+          "checks, as in the landpad pipeline)");
+      cmd->add_option("--repeat", opt->repeat,
+                      "Timed runs per image and detector (the median counts)")
           ->capture_default_str();
       cmd->add_option("--overlay", opt->overlay_dir,
                       "Write <DIR>/<name>_compare.png: truth green, ours red, EdgeDrawing blue");
-      cmd->add_flag("--detections", opt->detections, "Also list every detection and what it matched");
+      cmd->add_flag("--detections", opt->detections,
+                    "Also list every detection and what it matched");
       cmd->add_flag("--json", opt->json, "One JSON object with all figures");
-      cmd->add_option("--draft", opt->draft,
-                      "Write a truth draft (both detectors' ellipses, merged) to label by hand; with "
-                      "--overlay also <DIR>/<name>_pool.png with their numbers");
+      cmd->add_option(
+          "--draft", opt->draft,
+          "Write a truth draft (both detectors' ellipses, merged) to label by hand; with "
+          "--overlay also <DIR>/<name>_pool.png with their numbers");
       cmd->callback([run, opt] { *run = [opt] { return run_eval_ellipses(*opt); }; });
     }};
 

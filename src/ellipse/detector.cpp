@@ -15,6 +15,7 @@
 
 #include "alight/ellipse/edges.h"
 #include "alight/ellipse/ellifit.h"
+#include "arc_link.h"
 
 namespace alight {
 
@@ -30,15 +31,12 @@ double ms_since(Clock::time_point& t) {
 
 constexpr double kTwoPi = 6.283185307179586;
 
-inline float cross(const cv::Point2f& a, const cv::Point2f& b) { return a.x * b.y - a.y * b.x; }
-inline float norm(const cv::Point2f& a) { return std::sqrt(a.x * a.x + a.y * a.y); }
+using arc_link::cross;
+using arc_link::norm;
+using arc_link::turn_angle;
 inline cv::Point2f unit(const cv::Point2f& a) {
   const float n = norm(a);
   return n > 1e-9f ? a * (1.0f / n) : cv::Point2f(0, 0);
-}
-/// Signed angle turning from direction a to direction b [rad], (-pi, pi].
-inline float turn_angle(const cv::Point2f& a, const cv::Point2f& b) {
-  return std::atan2(cross(a, b), a.dot(b));
 }
 
 // Fitting a group uses at most this many points; validation uses all of them.
@@ -65,6 +63,7 @@ std::string EllipseParams::validate() const {
     return "group_max_turn_deg must be in [0, 180)";
   if (!(group_back_turn_deg >= 0 && group_back_turn_deg < 90))
     return "group_back_turn_deg must be in [0, 90)";
+  if (!(group_end_uncertainty_px >= 0)) return "group_end_uncertainty_px must be >= 0";
   if (!(max_residual > 0)) return "max_residual must be > 0";
   if (!(max_rms_px > 0)) return "max_rms_px must be > 0";
   if (!(inlier_px > 0)) return "inlier_px must be > 0";
@@ -72,6 +71,10 @@ std::string EllipseParams::validate() const {
   if (min_support_ratio < 0) return "min_support_ratio must be >= 0";
   if (!(min_semi_minor_px > 0)) return "min_semi_minor_px must be > 0";
   if (!(max_axis_ratio >= 1)) return "max_axis_ratio must be >= 1";
+  if (!(min_normal_coverage >= 0 && min_normal_coverage <= 1))
+    return "min_normal_coverage must be in [0, 1]";
+  if (!(max_gradient_deviation >= 0 && max_gradient_deviation <= 1))
+    return "max_gradient_deviation must be in [0, 1] (1 = off)";
   if (refine_upsample < 0 || refine_upsample > 4) return "refine_upsample must be in [0, 4]";
   if (!(refine_max_b_px >= 0)) return "refine_max_b_px must be >= 0";
   if (refine_max_regions < 0) return "refine_max_regions must be >= 0";
@@ -266,6 +269,8 @@ void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const 
   const int i0 = u[first], i1 = u[last];
   for (int i = i0; i <= i1 - (closed ? 1 : 0); ++i) arc_pts_.push_back(pts[i % n]);
   arc.end = int(arc_pts_.size());
+  if (uses_gradient_check())
+    for (int i = i0; i <= i1 - (closed ? 1 : 0); ++i) arc_nrm_.push_back(edge_normal(raw[i % n]));
   cv::Point2f t0 = unit(pts[u[first + 1] % n] - pts[u[first] % n]);
   cv::Point2f t1 = unit(pts[u[last] % n] - pts[u[last - 1] % n]);
   cv::Point2f p0 = pts[i0 % n], p1 = pts[i1 % n];
@@ -273,6 +278,7 @@ void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const 
   if (total < 0) {
     polarity = -polarity;  // orient every arc to turn positively (clockwise on screen, y down)
     std::reverse(arc_pts_.begin() + arc.begin, arc_pts_.end());
+    if (uses_gradient_check()) std::reverse(arc_nrm_.begin() + arc.begin, arc_nrm_.end());
     std::swap(p0, p1);
     const cv::Point2f t = t0;
     t0 = -t1;
@@ -295,16 +301,59 @@ void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const 
   arcs_.push_back(arc);
 }
 
-bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts, Ellipse* e) const {
+cv::Point2f EllipseDetector::edge_normal(const cv::Point& q) const {
+  const float gx = dx_.at<int16_t>(q.y, q.x), gy = dy_.at<int16_t>(q.y, q.x);
+  float nx = gx, ny = gy;
+  if (cur_map_) {
+    // J = d(output)/d(input) by differences of the map's neighbours (one-sided at its border).
+    const cv::Mat& m = *cur_map_;
+    const int x0 = std::max(q.x - 1, 0), x1 = std::min(q.x + 1, m.cols - 1);
+    const int y0 = std::max(q.y - 1, 0), y1 = std::min(q.y + 1, m.rows - 1);
+    if (x1 == x0 || y1 == y0) return {0.0f, 0.0f};
+    const cv::Point2f jx =
+        (m.at<cv::Point2f>(q.y, x1) - m.at<cv::Point2f>(q.y, x0)) / float(x1 - x0);
+    const cv::Point2f jy =
+        (m.at<cv::Point2f>(y1, q.x) - m.at<cv::Point2f>(y0, q.x)) / float(y1 - y0);
+    const float det = jx.x * jy.y - jy.x * jx.y;
+    if (!(std::fabs(det) > 1e-12f)) return {0.0f, 0.0f};
+    // J^-T g, up to the factor 1/det (its sign is kept, so the normal keeps its side).
+    nx = (jy.y * gx - jx.y * gy) / det;
+    ny = (-jy.x * gx + jx.x * gy) / det;
+  }
+  const float g = std::sqrt(nx * nx + ny * ny);
+  return g > 0 ? cv::Point2f(nx / g, ny / g) : cv::Point2f(0.0f, 0.0f);
+}
+
+void EllipseDetector::gather_group(std::span<const int> group) {
+  fit_pts_.clear();
+  fit_nrm_.clear();
+  for (int g : group) {
+    const Arc& a = arcs_[g];
+    fit_pts_.insert(fit_pts_.end(), arc_pts_.begin() + a.begin, arc_pts_.begin() + a.end);
+    if (uses_gradient_check())
+      fit_nrm_.insert(fit_nrm_.end(), arc_nrm_.begin() + a.begin, arc_nrm_.begin() + a.end);
+  }
+}
+
+bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts,
+                                         std::span<const cv::Point2f> normals, Ellipse* e) const {
   const EllipseParams& p = params_;
   if (!(e->residual < p.max_residual)) return false;
   if (e->residual * std::sqrt(e->a * e->b) > p.max_rms_px) return false;
   if (e->b < p.min_semi_minor_px || e->a > p.max_axis_ratio * e->b) return false;
   int support = 0;
-  e->coverage = ellipse_coverage(*e, pts, p.inlier_px, &support);
+  double normal_coverage = 0.0;
+  e->coverage = ellipse_coverage(*e, pts, p.inlier_px, &support, 36,
+                                 p.min_normal_coverage > 0 ? &normal_coverage : nullptr);
   e->support = support;
+  e->normal_coverage = normal_coverage;
   if (e->coverage < p.min_coverage) return false;
   if (support < p.min_support_ratio * e->perimeter() * e->coverage) return false;
+  if (normal_coverage < p.min_normal_coverage) return false;
+  if (uses_gradient_check()) {
+    e->gradient_deviation = gradient_deviation(*e, pts, normals, p.inlier_px);
+    if (e->gradient_deviation > p.max_gradient_deviation) return false;
+  }
   return true;
 }
 
@@ -320,7 +369,8 @@ void EllipseDetector::PairFitCache::clear() {
   }
 }
 
-std::pair<std::optional<Ellipse>*, bool> EllipseDetector::PairFitCache::find_or_insert(uint64_t key) {
+std::pair<std::optional<Ellipse>*, bool> EllipseDetector::PairFitCache::find_or_insert(
+    uint64_t key) {
   if (2 * (count + 1) > slots.size()) {  // keep the load at most 1/2: rehash the live entries
     std::vector<Slot> old = std::move(slots);
     slots.assign(std::max<size_t>(1024, 2 * old.size()), Slot{});
@@ -416,18 +466,10 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     return cnt > 0 && std::sqrt(sum / cnt) <= p.max_rms_px;
   };
   // Link from arc i's end to arc j's start: the cost, or < 0 if not linkable.
+  const arc_link::Limits limits{gap_max, turn_max, back_max, float(p.group_end_uncertainty_px)};
   auto link_cost = [&](const Arc& ai, const Arc& aj) -> float {
     if (ai.polarity != aj.polarity) return -1;  // one boundary has one edge polarity
-    const cv::Point2f g = aj.p0 - ai.p1;
-    const float d = norm(g);
-    if (d > gap_max) return -1;
-    const float tt = turn_angle(ai.t1, aj.t0);
-    if (tt < -back_max || tt > turn_max) return -1;
-    if (d > 2.0f) {
-      const cv::Point2f gu = g * (1.0f / d);
-      if (turn_angle(ai.t1, gu) < -back_max || turn_angle(gu, aj.t0) < -back_max) return -1;
-    }
-    return d + 10.0f * std::fabs(tt);
+    return arc_link::cost(ai.p1, ai.t1, aj.p0, aj.t0, limits);
   };
 
   struct Cand {
@@ -528,9 +570,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       // junction): refit on the points within 2 inlier distances if most points are.
       const size_t n_all = fit_pts_.size();
       const SampsonDistance dist(*e);
-      std::erase_if(fit_pts_, [&](const cv::Point2f& q) {
-        return dist(q.x, q.y) > 2 * p.inlier_px;
-      });
+      std::erase_if(fit_pts_,
+                    [&](const cv::Point2f& q) { return dist(q.x, q.y) > 2 * p.inlier_px; });
       if (static_cast<double>(fit_pts_.size()) >= 0.6 * static_cast<double>(n_all)) {
         ++st.fits;
         e = ellifit(fit_pts_);
@@ -538,11 +579,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       }
     }
     ++st.candidates;
-    fit_pts_.clear();
-    for (int g : group_)
-      fit_pts_.insert(fit_pts_.end(), arc_pts_.begin() + arcs_[g].begin,
-                      arc_pts_.begin() + arcs_[g].end);
-    if (!validate_candidate(fit_pts_, &*e)) {
+    gather_group(group_);
+    if (!validate_candidate(fit_pts_, fit_nrm_, &*e)) {
       propose(*e);
       continue;
     }
@@ -553,11 +591,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     if (group_.size() > before) {
       gather(group_, -1, kMaxFinalFitPoints);
       auto e2 = ellifit(fit_pts_);
-      fit_pts_.clear();
-      for (int g : group_)
-        fit_pts_.insert(fit_pts_.end(), arc_pts_.begin() + arcs_[g].begin,
-                        arc_pts_.begin() + arcs_[g].end);
-      if (e2 && validate_candidate(fit_pts_, &*e2) && e2->coverage >= e->coverage)
+      gather_group(group_);
+      if (e2 && validate_candidate(fit_pts_, fit_nrm_, &*e2) && e2->coverage >= e->coverage)
         e = e2;
       else
         group_.resize(before);
@@ -571,9 +606,7 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
         all.insert(all.end(), arc_pts_.begin() + arcs_[g].begin, arc_pts_.begin() + arcs_[g].end);
       const Ellipse prev = *e;
       const SampsonDistance dist(prev);
-      std::erase_if(all, [&](const cv::Point2f& q) {
-        return dist(q.x, q.y) > p.inlier_px;
-      });
+      std::erase_if(all, [&](const cv::Point2f& q) { return dist(q.x, q.y) > p.inlier_px; });
       if (all.size() > size_t(kMaxFinalFitPoints)) {
         const size_t stride = (all.size() + kMaxFinalFitPoints - 1) / kMaxFinalFitPoints;
         size_t w = 0;
@@ -585,6 +618,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       if (e3 && fit_ok(e3)) {
         e3->coverage = prev.coverage;
         e3->support = prev.support;
+        e3->normal_coverage = prev.normal_coverage;
+        e3->gradient_deviation = prev.gradient_deviation;
         e = e3;
       }
     }
@@ -613,6 +648,7 @@ EllipseParams second_pass_params(const EllipseParams& p, int k) {
   f.dp_epsilon_px *= s;
   f.short_segment_px *= s;
   f.group_max_gap_px *= s;
+  f.group_end_uncertainty_px *= s;
   f.max_rms_px *= s;
   f.inlier_px *= s;
   f.refine_upsample = 0;
@@ -640,8 +676,8 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 
 }  // namespace
 
-void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map, cv::Mat& up,
-                     cv::Mat& up_map) {
+void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map,
+                     cv::Mat& up, cv::Mat& up_map) {
   cv::resize(src(r), up, cv::Size(r.width * k, r.height * k), 0, 0, cv::INTER_LINEAR);
   // Upsampled pixel (x, y) is input pixel (r.x + (x + 0.5) / k - 0.5, ...) (cv::resize's
   // pixel-centre convention), and through the point map an output position.
@@ -872,7 +908,7 @@ void EllipseDetector::propose_pad_blobs(const cv::Mat& src, int n, std::vector<c
   for (const double b : {5.5, 7.0}) {
     for (const double ratio : {3.0, 3.6, 4.3, 5.2, 6.2}) {
       const double a = ratio * b;
-      const int hh = std::max(1, int(std::lround(0.45 * b)));      // half height of the bands
+      const int hh = std::max(1, int(std::lround(0.45 * b)));  // half height of the bands
       const int r0 = int(std::lround(0.84 * a)), r1 = int(std::lround(1.0 * a));
       const int w1 = int(std::lround(1.22 * a));
       const int ring_w = std::max(1, r1 - r0), white_w = std::max(1, w1 - r1);
@@ -901,7 +937,8 @@ void EllipseDetector::propose_pad_blobs(const cv::Mat& src, int n, std::vector<c
     if (added >= n) break;
     const cv::Rect r = h.r & image;
     bool covered = false;
-    for (const cv::Rect& q : regions) covered |= (r & q).area() > 0.3 * std::min(r.area(), q.area());
+    for (const cv::Rect& q : regions)
+      covered |= (r & q).area() > 0.3 * std::min(r.area(), q.area());
     if (covered) continue;
     regions.push_back(r);
     ++added;
@@ -987,6 +1024,8 @@ bool EllipseDetector::first_pass(const cv::Mat& gray, EllipseStats& st, const cv
   // Step 4. Curve segmentation into convex arcs.
   arcs_.clear();
   arc_pts_.clear();
+  arc_nrm_.clear();
+  cur_map_ = point_map;
   for (size_t c = 0; c < contours_.size(); ++c) {
     const Contour& k = contours_[c];
     segment_curves(
@@ -1043,8 +1082,8 @@ std::vector<Ellipse> EllipseDetector::detect_first_pass(const cv::Mat& gray, Ell
   return run_passes(gray, stats, point_map, false);
 }
 
-std::vector<Ellipse> EllipseDetector::run_passes(const cv::Mat& gray, EllipseStats* stats, const cv::Mat* point_map,
-                                                 bool second_pass) {
+std::vector<Ellipse> EllipseDetector::run_passes(const cv::Mat& gray, EllipseStats* stats,
+                                                 const cv::Mat* point_map, bool second_pass) {
   EllipseStats local;
   EllipseStats& st = stats ? *stats : local;
   st = {};

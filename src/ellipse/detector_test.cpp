@@ -5,6 +5,7 @@
 #include <Eigen/LU>
 #include <opencv2/imgproc.hpp>
 
+#include "arc_link.h"
 #include "testing/synthetic.h"
 
 namespace alight {
@@ -98,6 +99,71 @@ TEST(EllipseDetector, FindsEllipseCrossedByALine) {
   ASSERT_NE(d, nullptr);
   EXPECT_LT(std::hypot(d->cx - g.cx, d->cy - g.cy), 0.7);
   EXPECT_EQ(found.size(), 1u);
+}
+
+// A cloud-like texture (blurred noise, stretched): blobs whose outlines wiggle at the scale of a
+// few pixels, like foliage, fruit or fabric in a photograph.
+cv::Mat cloud_texture(cv::Size size, double blur_sigma, unsigned seed) {
+  cv::Mat n(size, CV_32F), img;
+  cv::RNG(seed).fill(n, cv::RNG::UNIFORM, 0.0, 1.0);
+  cv::GaussianBlur(n, n, cv::Size(0, 0), blur_sigma);
+  cv::normalize(n, n, 0, 255, cv::NORM_MINMAX);
+  n.convertTo(img, CV_8U);
+  return img;
+}
+
+TEST(EllipseDetector, PhotographChecksRejectTextureAndKeepTheEllipses) {
+  EllipseParams paper;  // the paper's validation alone
+  paper.min_normal_coverage = 0;
+  paper.max_gradient_deviation = 1;
+  // 24 textures: the paper's validation lets 9 ellipses through (b 4-6 px, a/b up to 3.6, rho
+  // 0.044-0.068), the defaults 1.
+  int loose_total = 0, strict_total = 0;
+  for (double sigma : {3.0, 4.0, 5.0}) {
+    for (unsigned seed = 1; seed <= 8; ++seed) {
+      const cv::Mat img = cloud_texture({640, 360}, sigma, seed);
+      loose_total += int(detect_ellipses(img, paper).size());
+      strict_total += int(detect_ellipses(img).size());
+    }
+  }
+  EXPECT_GE(loose_total, 6) << "the textures no longer hold ellipse-like outlines: test is void";
+  EXPECT_LE(strict_total, 2);
+
+  // True ellipses on such a texture (b 7-30 px, a/b 1-3) all pass the checks.
+  cv::Mat img = cloud_texture({640, 360}, 4.0, 1);
+  img = img / 2 + 64;  // texture in [64, 191]
+  const std::vector<Ellipse> truth = {
+      make_ellipse(100.4, 90.6, 40, 30, 0.3), make_ellipse(260.7, 100.2, 21, 7, -0.6),
+      make_ellipse(420.3, 80.8, 25, 25, 0.0), make_ellipse(560.5, 100.3, 30, 10, 1.1),
+      make_ellipse(200.2, 260.9, 12, 8, 0.4), make_ellipse(420.6, 260.1, 60, 35, -0.2)};
+  for (size_t i = 0; i < truth.size(); ++i) fill_ellipse(img, truth[i], i % 2 ? 250 : 10);
+  add_noise(img, 2.0, 23);
+  const auto found = detect_ellipses(img);
+  for (const Ellipse& g : truth) {
+    const Ellipse* d = find_match(found, g);
+    ASSERT_NE(d, nullptr) << "missed ellipse at " << g.cx << "," << g.cy;
+    EXPECT_GE(d->normal_coverage, 0.55);
+    EXPECT_LT(d->gradient_deviation, 0.15);
+  }
+}
+
+TEST(ArcLink, APixelStepAcrossATwoPixelGapStillLinks) {
+  // Recorded in rubberwhale1 (make eval-photos): the top of a toy disc's outline, broken at a
+  // junction into two arcs whose ends are 2.2 px apart with a 1 px step. The gap's direction turns
+  // 17 deg against the convexity (a quantisation effect), beyond the 15 deg tolerance.
+  const cv::Point2f p1(210, 226), t1(0.987f, -0.160f), p0(212, 225), t0(0.999f, -0.040f);
+  arc_link::Limits lim{20.0f, float(60 * M_PI / 180), float(15 * M_PI / 180), 0.7f};
+  EXPECT_GE(arc_link::cost(p1, t1, p0, t0, lim), 0.0f);
+  lim.end_uncertainty_px = 0;  // pixel end points taken as exact
+  EXPECT_LT(arc_link::cost(p1, t1, p0, t0, lim), 0.0f);
+  // The tolerance is for quantisation only: the same turn against the convexity across an
+  // 8 px gap (a real back step, e.g. into another curve) is still refused.
+  lim.end_uncertainty_px = 0.7f;
+  const cv::Point2f far = p1 + 8.0f * cv::Point2f(0.819f, -0.574f);  // 26 deg back
+  EXPECT_LT(arc_link::cost(p1, t1, far, t0, lim), 0.0f);
+  // And a gap along the tangent links at the cost of its length (plus the tangents' turn).
+  const cv::Point2f along = p1 + 8.0f * t1;
+  EXPECT_NEAR(arc_link::cost(p1, t1, along, t1, lim), 8.0f, 1e-2f);
 }
 
 TEST(EllipseDetector, NoEllipsesWithoutEllipses) {

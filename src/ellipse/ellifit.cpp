@@ -83,8 +83,8 @@ std::optional<Ellipse> fit(std::span<const cv::Point2f> pts, const double* limit
 
   // Normal equations of [x^2, 2xy, -2x, -2y, -1] Phi = -y^2: every entry of A^T A and A^T b is
   // a moment sum x^i y^j (i + j <= 4) of the normalised points, accumulated in one pass.
-  double m40 = 0, m31 = 0, m22 = 0, m13 = 0, m30 = 0, m21 = 0, m12 = 0, m03 = 0, m20 = 0,
-         m11 = 0, m02 = 0, m10 = 0, m01 = 0;
+  double m40 = 0, m31 = 0, m22 = 0, m13 = 0, m30 = 0, m21 = 0, m12 = 0, m03 = 0, m20 = 0, m11 = 0,
+         m02 = 0, m10 = 0, m01 = 0;
   for (const auto& p : pts) {
     const double x = (p.x - mx) * s, y = (p.y - my) * s;
     const double xx = x * x, xy = x * y, yy = y * y;
@@ -104,10 +104,10 @@ std::optional<Ellipse> fit(std::span<const cv::Point2f> pts, const double* limit
   }
   const double m00 = double(n);
   Eigen::Matrix<double, 5, 5> AtA;
-  AtA << m40, 2 * m31, -2 * m30, -2 * m21, -m20,  //
+  AtA << m40, 2 * m31, -2 * m30, -2 * m21, -m20,       //
       2 * m31, 4 * m22, -4 * m21, -4 * m12, -2 * m11,  //
-      -2 * m30, -4 * m21, 4 * m20, 4 * m11, 2 * m10,  //
-      -2 * m21, -4 * m12, 4 * m11, 4 * m02, 2 * m01,  //
+      -2 * m30, -4 * m21, 4 * m20, 4 * m11, 2 * m10,   //
+      -2 * m21, -4 * m12, 4 * m11, 4 * m02, 2 * m01,   //
       -m20, -2 * m11, 2 * m10, 2 * m01, m00;
   Eigen::Matrix<double, 5, 1> Atb;
   Atb << -m22, -2 * m13, 2 * m12, 2 * m03, m02;
@@ -197,28 +197,61 @@ SampsonDistance::SampsonDistance(const Ellipse& e)
       ib2_(1.0 / (e.b * e.b)) {}
 
 double ellipse_coverage(const Ellipse& e, std::span<const cv::Point2f> pts, double inlier_px,
-                        int* support, int bins) {
+                        int* support, int bins, double* normal_coverage) {
   if (bins <= 0 || !(e.a > 0) || !(e.b > 0)) {
     if (support) *support = 0;
+    if (normal_coverage) *normal_coverage = 0.0;
     return 0.0;
   }
   const AxisFrame f(e);
-  uint64_t mask[4] = {0, 0, 0, 0};  // up to 256 bins
+  uint64_t mask[4] = {0, 0, 0, 0};         // parametric angle, up to 256 bins
+  uint64_t normal_mask[4] = {0, 0, 0, 0};  // normal direction
   bins = std::min(bins, 256);
   int inliers = 0;
   const float k = float(bins) / (2.0f * 3.14159265f);
+  auto set = [&](uint64_t* m, float angle) {  // angle in (-pi, pi]
+    const int bin = std::min(bins - 1, std::max(0, int((angle + 3.14159265f) * k)));
+    m[bin >> 6] |= uint64_t{1} << (bin & 63);
+  };
   for (const auto& p : pts) {
     double u, v;
     if (f.sampson(p.x, p.y, &u, &v) > inlier_px) continue;
     ++inliers;
-    const float t = fast_atan2(float(v * f.ib), float(u * f.ia)) + 3.14159265f;
-    const int bin = std::min(bins - 1, std::max(0, int(t * k)));
-    mask[bin >> 6] |= uint64_t{1} << (bin & 63);
+    // (u/a, v/b) = (cos t, sin t) for the parametric angle t; the normal is (u/a^2, v/b^2).
+    set(mask, fast_atan2(float(v * f.ib), float(u * f.ia)));
+    if (normal_coverage) set(normal_mask, fast_atan2(float(v * f.ib2), float(u * f.ia2)));
   }
   if (support) *support = inliers;
-  int filled = 0;
-  for (uint64_t m : mask) filled += __builtin_popcountll(m);
-  return double(filled) / double(bins);
+  auto filled = [&](const uint64_t* m) {
+    int n = 0;
+    for (int i = 0; i < 4; ++i) n += __builtin_popcountll(m[i]);
+    return double(n) / double(bins);
+  };
+  if (normal_coverage) *normal_coverage = filled(normal_mask);
+  return filled(mask);
+}
+
+double gradient_deviation(const Ellipse& e, std::span<const cv::Point2f> pts,
+                          std::span<const cv::Point2f> normals, double inlier_px) {
+  if (!(e.a > 0) || !(e.b > 0) || normals.size() != pts.size()) return 1.0;
+  const AxisFrame f(e);
+  double sum = 0.0;
+  int n = 0;
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const double gx = normals[i].x, gy = normals[i].y;
+    const double g = std::sqrt(gx * gx + gy * gy);
+    if (!(g > 0)) continue;
+    double u, v;
+    if (f.sampson(pts[i].x, pts[i].y, &u, &v) > inlier_px) continue;
+    // The ellipse's normal (u/a^2, v/b^2) in the axis frame, rotated back to the image.
+    const double nu = u * f.ia2, nv = v * f.ib2;
+    const double nx = f.c * nu - f.s * nv, ny = f.s * nu + f.c * nv;
+    const double nn = std::sqrt(nx * nx + ny * ny);
+    if (!(nn > 0)) continue;
+    sum += std::fabs(nx * gy - ny * gx) / (nn * g);
+    ++n;
+  }
+  return n > 0 ? sum / n : 1.0;
 }
 
 }  // namespace alight

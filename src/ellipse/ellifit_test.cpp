@@ -203,6 +203,57 @@ TEST(Ellipse, CoverageCountsInlierBins) {
   EXPECT_EQ(support, 0);
 }
 
+TEST(Ellipse, NormalCoverageCountsTheEllipsesTurning) {
+  // A circle: the normal direction is the parametric angle, so both coverages agree.
+  const Ellipse c = E(50, 60, 30, 30, 0.2);
+  double nc = -1;
+  EXPECT_NEAR(ellipse_coverage(c, sample(c, 0.01, M_PI - 0.01, 200, 0, 0), 1.0, nullptr, 36, &nc),
+              0.5, 0.03);
+  EXPECT_NEAR(nc, 0.5, 0.03);
+  // A 3:1 ellipse seen only along its two long sides (t in [45, 135] and [225, 315] deg): half of
+  // the parametric angle, but its normal turns only from atan(3) = 71.6 to 108.4 deg on each side,
+  // 2 x 36.9 deg of 360 = 0.205, plus at most one partly covered 10 deg bin at each of the four
+  // range ends.
+  const Ellipse g = E(200, 100, 60, 20, 0.4);
+  auto sides = sample(g, M_PI / 4, 3 * M_PI / 4, 200, 0, 0);
+  const auto other = sample(g, 5 * M_PI / 4, 7 * M_PI / 4, 200, 0, 0);
+  sides.insert(sides.end(), other.begin(), other.end());
+  EXPECT_NEAR(ellipse_coverage(g, sides, 1.0, nullptr, 36, &nc), 0.5, 0.06);
+  EXPECT_GE(nc, 0.205 - 0.01);
+  EXPECT_LE(nc, 0.205 + 4.0 / 36);
+  // Its two tight ends instead: the other half of the parametric angle, 0.795 of the turning.
+  auto ends = sample(g, -M_PI / 4, M_PI / 4, 200, 0, 0);
+  const auto end2 = sample(g, 3 * M_PI / 4, 5 * M_PI / 4, 200, 0, 0);
+  ends.insert(ends.end(), end2.begin(), end2.end());
+  EXPECT_NEAR(ellipse_coverage(g, ends, 1.0, nullptr, 36, &nc), 0.5, 0.06);
+  EXPECT_GE(nc, 0.795 - 0.01);
+  EXPECT_LE(nc, 0.795 + 4.0 / 36);
+}
+
+TEST(Ellipse, GradientDeviationIsTheSineOfTheAngleToTheNormal) {
+  const Ellipse g = E(200, 100, 60, 20, 0.4);
+  const auto pts = sample(g, 0, 2 * M_PI, 360, 0, 0);
+  // The exact normals, from the conic's gradient, at any length and on either side.
+  const Eigen::Matrix3d C = g.conic();
+  std::vector<cv::Point2f> normals, turned, unknown(pts.size(), cv::Point2f(0, 0));
+  const double c30 = std::cos(M_PI / 6), s30 = std::sin(M_PI / 6);
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const double nx = C(0, 0) * pts[i].x + C(0, 1) * pts[i].y + C(0, 2);
+    const double ny = C(1, 0) * pts[i].x + C(1, 1) * pts[i].y + C(1, 2);
+    const double k = (i % 2 ? 3.0 : -0.5) / std::hypot(nx, ny);
+    normals.emplace_back(float(k * nx), float(k * ny));
+    turned.emplace_back(float(k * (c30 * nx - s30 * ny)), float(k * (s30 * nx + c30 * ny)));
+  }
+  EXPECT_LT(gradient_deviation(g, pts, normals, 1.0), 1e-5);
+  EXPECT_NEAR(gradient_deviation(g, pts, turned, 1.0), 0.5, 1e-5);  // sin 30 deg
+  EXPECT_EQ(gradient_deviation(g, pts, unknown, 1.0), 1.0);         // no normal known
+  Ellipse big = g;
+  big.a *= 2;
+  big.b *= 2;
+  EXPECT_EQ(gradient_deviation(big, pts, normals, 1.0), 1.0);                     // no inlier
+  EXPECT_EQ(gradient_deviation(g, pts, std::span(normals).first(10), 1.0), 1.0);  // sizes differ
+}
+
 TEST(Ellipse, SampsonDistanceForManyPointsIsThePerPointOne) {
   std::mt19937 rng(77);
   std::uniform_real_distribution<double> U(-1.0, 1.0);

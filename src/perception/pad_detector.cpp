@@ -46,8 +46,8 @@ float sample_bilinear(const cv::Mat& img, double x, double y) {
 
 /// The two circle poses of an ellipse (rectified pixels) taken for a circle of radius_used_m,
 /// labelled with the pad's radius (the matcher works in units of r).
-std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K_rect, double radius_used_m,
-                                      double pad_radius_m) {
+std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K_rect,
+                                      double radius_used_m, double pad_radius_m) {
   std::vector<CirclePose> sols = conic_pose(e.conic(), K_rect, radius_used_m);
   for (auto& s : sols) s.radius_m = pad_radius_m;
   return sols;
@@ -65,8 +65,8 @@ bool any_believable(const std::vector<RankedPose>& ranked, double max_distance_m
 std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
                                                           const PadImage& image,
                                                           const Eigen::Matrix3d& K_rect,
-                                                          const Ellipse& start, double radius_used_m,
-                                                          double pad_radius_m,
+                                                          const Ellipse& start,
+                                                          double radius_used_m, double pad_radius_m,
                                                           const Eigen::Vector3d& forward_in_cam) {
   auto score = [&](const Ellipse& e, RefinedCandidate* out) {
     std::vector<CirclePose> sols = pad_solutions(e, K_rect, radius_used_m, pad_radius_m);
@@ -111,6 +111,13 @@ std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& 
   return out;
 }
 
+EllipseParams pad_ellipse_params() {
+  EllipseParams p;
+  p.min_normal_coverage = 0.0;
+  p.max_gradient_deviation = 1.0;
+  return p;
+}
+
 std::string PadDetectorParams::validate() const {
   if (!(pad_radius_m > 0)) return "pad radius must be positive";
   if (max_candidates < 1) return "max_candidates must be at least 1";
@@ -142,8 +149,10 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   ellipses_.clear();
   if (raw.empty() || raw.cols != cam_.width || raw.rows != cam_.height) return result;
   const auto t_start = Clock::now();
-  if (raw.channels() == 1) gray_ = raw;
-  else cv::cvtColor(raw, gray_, raw.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
+  if (raw.channels() == 1)
+    gray_ = raw;
+  else
+    cv::cvtColor(raw, gray_, raw.channels() == 4 ? cv::COLOR_BGRA2GRAY : cv::COLOR_BGR2GRAY);
 
   // Step 1. Rectification (whole image), or nothing here: the edge points are mapped in step 2.
   const bool whole = params_.rectify_mode == RectifyMode::kWholeImage;
@@ -155,7 +164,8 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   // second pass (step 7) below, only if no landpad is verified among these.
   t0 = Clock::now();
   ellipses_ = whole ? ellipse_detector_.detect_first_pass(rectified_, &result.ellipse_stats)
-                    : ellipse_detector_.detect_first_pass(gray_, &result.ellipse_stats, &rectifier_.point_map());
+                    : ellipse_detector_.detect_first_pass(gray_, &result.ellipse_stats,
+                                                          &rectifier_.point_map());
   result.timing.ellipses_ms = ms_since(t0);
   result.ellipses = static_cast<int>(ellipses_.size());
 
@@ -164,7 +174,8 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
   const Eigen::Matrix3d R_body_cam = mount.T_body_cam.linear();
   Eigen::Vector3d up = ctx.up_in_cam ? ctx.up_in_cam->normalized()
                                      : up_in_camera(ctx.attitude.value_or(EulerRpy{}), R_body_cam);
-  const EulerRpy attitude = ctx.up_in_cam ? attitude_from_up(up, R_body_cam) : ctx.attitude.value_or(EulerRpy{});
+  const EulerRpy attitude =
+      ctx.up_in_cam ? attitude_from_up(up, R_body_cam) : ctx.attitude.value_or(EulerRpy{});
   const Eigen::Vector3d forward = forward_in_camera(camera_);
   const PadImage pad_image{whole ? rectified_ : gray_, whole ? nullptr : &rectifier_};
 
@@ -203,14 +214,16 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
     const int n_try = std::min<int>(params_.max_candidates, static_cast<int>(ellipses_.size()));
     for (int i = 0; i < n_try; ++i) {
       Ellipse el = ellipses_[i];
-      if (std::any_of(tried.begin(), tried.end(), [&](const Ellipse& o) { return same(o, el); })) continue;
+      if (std::any_of(tried.begin(), tried.end(), [&](const Ellipse& o) { return same(o, el); }))
+        continue;
       tried.push_back(el);
       // The ring's other edge (or a duplicate) of a pad already verified from its outer edge: the
       // same pad, deduplicated below anyway; not matched again.
       bool known = false;
       for (const PadDetection& d : result.detections) {
         const Ellipse& o = d.ellipse_rect;
-        known |= !d.from_inner_edge && std::hypot(el.cx - o.cx, el.cy - o.cy) < std::max(2.0, 0.25 * o.b) &&
+        known |= !d.from_inner_edge &&
+                 std::hypot(el.cx - o.cx, el.cy - o.cy) < std::max(2.0, 0.25 * o.b) &&
                  el.a < 1.1 * o.a && el.a > 0.7 * o.a && el.b < 1.1 * o.b && el.b > 0.7 * o.b;
       }
       if (known) continue;
@@ -219,8 +232,10 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       auto tp = Clock::now();
       const double inside = band_mean(el, 0.93), outside = band_mean(el, 1.07);
       const bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
-      const double radius_used = inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
-      std::vector<CirclePose> solutions = pad_solutions(el, K_rect, radius_used, params_.pad_radius_m);
+      const double radius_used =
+          inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
+      std::vector<CirclePose> solutions =
+          pad_solutions(el, K_rect, radius_used, params_.pad_radius_m);
       pose_ms += ms_since(tp);
       if (solutions.empty()) continue;
 
@@ -239,7 +254,8 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
       if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&
-          match.score >= params_.refine_rejected_min_score && refined < params_.refine_rejected_max) {
+          match.score >= params_.refine_rejected_min_score &&
+          refined < params_.refine_rejected_max) {
         ++refined;
         if (auto rc = refine_candidate_by_match(matcher_, pad_image, K_rect, el, radius_used,
                                                 params_.pad_radius_m, forward);
@@ -292,11 +308,14 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
         c.chosen = r.solution_index == chosen;
         d.candidates.push_back(c);
       }
-      if (camera_ == CameraId::kFront) d.travel = travel_distance(d.center_cam_m, attitude, R_body_cam, params_.travel);
+      if (camera_ == CameraId::kFront)
+        d.travel = travel_distance(d.center_cam_m, attitude, R_body_cam, params_.travel);
       // The outer circle in the calibration's undistorted image.
       const Eigen::Matrix3d C_outer_rect =
-          inner ? project_circle(K_rect, d.R_cam_pad, d.center_cam_m, params_.pad_radius_m) : el.conic();
-      if (auto g = ellipse_from_conic(rectifier_.conic_rect_to_calibrated(C_outer_rect))) d.ellipse_px = *g;
+          inner ? project_circle(K_rect, d.R_cam_pad, d.center_cam_m, params_.pad_radius_m)
+                : el.conic();
+      if (auto g = ellipse_from_conic(rectifier_.conic_rect_to_calibrated(C_outer_rect)))
+        d.ellipse_px = *g;
       pose_ms += ms_since(tp);
       result.detections.push_back(std::move(d));
     }
@@ -317,10 +336,11 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
 
   // One pad, one detection: both ring edges (and duplicates) give the same centre; keep the
   // outer edge's, then the better match.
-  std::sort(result.detections.begin(), result.detections.end(), [](const PadDetection& a, const PadDetection& b) {
-    if (a.from_inner_edge != b.from_inner_edge) return !a.from_inner_edge;
-    return a.match_score > b.match_score;
-  });
+  std::sort(result.detections.begin(), result.detections.end(),
+            [](const PadDetection& a, const PadDetection& b) {
+              if (a.from_inner_edge != b.from_inner_edge) return !a.from_inner_edge;
+              return a.match_score > b.match_score;
+            });
   std::vector<PadDetection> kept;
   for (auto& d : result.detections) {
     bool dup = false;
@@ -328,8 +348,9 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       dup |= (d.center_cam_m - k.center_cam_m).norm() < 0.5 * params_.pad_radius_m;
     if (!dup) kept.push_back(std::move(d));
   }
-  std::sort(kept.begin(), kept.end(),
-            [](const PadDetection& a, const PadDetection& b) { return a.match_score > b.match_score; });
+  std::sort(kept.begin(), kept.end(), [](const PadDetection& a, const PadDetection& b) {
+    return a.match_score > b.match_score;
+  });
   result.detections = std::move(kept);
   result.timing.match_ms = match_ms;
   result.timing.pose_ms = pose_ms;
@@ -339,8 +360,10 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
 
 cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& det, const DetectResult& result) {
   cv::Mat out;
-  if (raw.channels() == 1) cv::cvtColor(raw, out, cv::COLOR_GRAY2BGR);
-  else out = raw.clone();
+  if (raw.channels() == 1)
+    cv::cvtColor(raw, out, cv::COLOR_GRAY2BGR);
+  else
+    out = raw.clone();
   const Rectifier& rect = det.rectifier();
   const CameraInfo& cam = rect.camera();
   const double r = det.params().pad_radius_m;
@@ -355,8 +378,9 @@ cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& det, const Detect
     for (int k = 0; k <= 48; ++k) {
       const double t = k * 2.0 * kPi / 48;
       const double x = e.a * std::cos(t), y = e.b * std::sin(t);
-      const Eigen::Vector2d p = rect.unrectify_point(
-          {e.cx + std::cos(e.theta) * x - std::sin(e.theta) * y, e.cy + std::sin(e.theta) * x + std::cos(e.theta) * y});
+      const Eigen::Vector2d p =
+          rect.unrectify_point({e.cx + std::cos(e.theta) * x - std::sin(e.theta) * y,
+                                e.cy + std::sin(e.theta) * x + std::cos(e.theta) * y});
       poly.emplace_back(cvRound(p.x()), cvRound(p.y()));
     }
     cv::polylines(out, poly, false, cv::Scalar(150, 150, 150), 1, cv::LINE_AA);
@@ -368,7 +392,8 @@ cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& det, const Detect
     std::vector<cv::Point> circle;
     for (int k = 0; k <= 64; ++k) {
       const double t = k * 2.0 * kPi / 64;
-      if (auto p = to_raw(d.center_cam_m + d.R_cam_pad * Eigen::Vector3d(r * std::cos(t), r * std::sin(t), 0)))
+      if (auto p = to_raw(d.center_cam_m +
+                          d.R_cam_pad * Eigen::Vector3d(r * std::cos(t), r * std::sin(t), 0)))
         circle.emplace_back(cvRound(p->x), cvRound(p->y));
     }
     cv::polylines(out, circle, false, green, 2, cv::LINE_AA);
@@ -383,9 +408,12 @@ cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& det, const Detect
     if (c && n) cv::arrowedLine(out, *c, *n, red, 2, cv::LINE_AA, 0, 0.15);
     if (c) {
       char label[96];
-      std::snprintf(label, sizeof(label), "%.2f m  yaw %.0f  ncc %.2f", d.distance_m, d.yaw_deg, d.match_score);
-      cv::putText(out, label, *c + cv::Point2d(12, -12), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
-      cv::putText(out, label, *c + cv::Point2d(12, -12), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+      std::snprintf(label, sizeof(label), "%.2f m  yaw %.0f  ncc %.2f", d.distance_m, d.yaw_deg,
+                    d.match_score);
+      cv::putText(out, label, *c + cv::Point2d(12, -12), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                  cv::Scalar(0, 0, 0), 3, cv::LINE_AA);
+      cv::putText(out, label, *c + cv::Point2d(12, -12), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+                  cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
     }
   }
   return out;

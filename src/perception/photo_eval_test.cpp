@@ -102,8 +102,8 @@ std::string write_temp(const std::string& name, const std::string& text) {
   return p.string();
 }
 
-// GIVEN truth files, good and broken WHEN loaded THEN the good one gives its ellipses (a >= b, theta
-// in radians), each broken one a one-line error that names the file.
+// GIVEN truth files, good and broken WHEN loaded THEN the good one gives its ellipses (a >= b,
+// theta in radians), each broken one a one-line error that names the file.
 TEST(PhotoEval, TruthFilesLoadOrGiveOneLineErrors) {
   const std::string good = write_temp("alight_photo_truth_good.yaml", R"(source_dir: /tmp
 min_iou: 0.75
@@ -150,16 +150,23 @@ images:
 // GIVEN the shipped labels WHEN loaded THEN they parse, every image has a note, and the pictures
 // with ellipses hold the 25 labelled at the time of writing (a change must be deliberate).
 TEST(PhotoEval, TheShippedLabelsLoad) {
-  auto set = load_photo_truth(std::string(ALIGHT_DATA_DIR) + "/photos/opencv_samples.yaml");
-  ASSERT_TRUE(set.ok()) << set.error();
-  int ellipses = 0;
-  for (const PhotoTruth& t : set->images) {
-    EXPECT_FALSE(t.note.empty()) << t.file;
-    ellipses += int(t.ellipses.size());
+  const struct {
+    const char* file;
+    size_t images;
+    int ellipses;
+  } sets[] = {{"opencv_samples.yaml", 21, 25}, {"skimage_samples.yaml", 13, 39}};
+  for (const auto& expected : sets) {
+    auto set = load_photo_truth(std::string(ALIGHT_DATA_DIR) + "/photos/" + expected.file);
+    ASSERT_TRUE(set.ok()) << set.error();
+    int ellipses = 0;
+    for (const PhotoTruth& t : set->images) {
+      EXPECT_FALSE(t.note.empty()) << t.file;
+      ellipses += int(t.ellipses.size());
+    }
+    EXPECT_EQ(set->images.size(), expected.images) << expected.file;
+    EXPECT_EQ(ellipses, expected.ellipses) << expected.file;
+    EXPECT_DOUBLE_EQ(set->min_iou, 0.8);
   }
-  EXPECT_EQ(set->images.size(), 21u);
-  EXPECT_EQ(ellipses, 25);
-  EXPECT_DOUBLE_EQ(set->min_iou, 0.8);
 }
 
 }  // namespace

@@ -22,9 +22,9 @@
 // detects edges in the raw (distorted) image and maps only the contour points, so ellipses come
 // out in the map's (rectified) frame without remapping the image.
 
-#include <opencv2/core/mat.hpp>
 #include <cstdint>
 #include <memory>
+#include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
 #include <vector>
@@ -56,6 +56,11 @@ struct EllipseParams {
   double group_max_gap_px = 20.0;     ///< end point of one arc to start of the next [px]
   double group_max_turn_deg = 60.0;   ///< end tangent to start tangent across a gap [deg]
   double group_back_turn_deg = 15.0;  ///< tolerated turn against the convexity across a gap [deg]
+  /// End points are pixel positions, so a gap's direction is known only to about
+  /// atan(this / gap): the back-turn tolerance across a gap widens by that much. Without it, a
+  /// 2 px gap with a 1 px step (a contour broken at a junction) reads as a 27 deg turn and the
+  /// arcs never join (a toy disc's outline in rubberwhale1, `make eval-photos`). [px]
+  double group_end_uncertainty_px = 0.7;
   // Step 6: fitting and validation.
   double max_residual = 0.075;     ///< paper's rho (ellifit.h): RMS Sampson distance / sqrt(a b)
   double max_rms_px = 1.5;         ///< and RMS Sampson distance at most this [px]
@@ -64,10 +69,23 @@ struct EllipseParams {
   double min_support_ratio = 0.5;  ///< inliers >= ratio * perimeter * coverage
   double min_semi_minor_px = 3.0;  ///< smallest b [px]
   double max_axis_ratio = 12.0;    ///< largest a / b
+  /// Two checks that are not in the paper, for the bare detector on photographs (the landpad
+  /// pipeline turns them off: its matcher verifies every candidate; see pad_ellipse_params()).
+  /// Measured by `make eval-photos` (README): on the opencv-doc pictures they cut the false
+  /// ellipses from 35 to 14 and keep all 22 found; on the held-out skimage pictures, 23 -> 9,
+  /// all 34 kept.
+  /// - the share of the ellipse's normal direction covered by inliers (Ellipse::normal_coverage):
+  ///   two parallel sides of a leaf or a fold cover the parametric angle cheaply, not the tight
+  ///   ends of the elongated ellipse they fit;
+  double min_normal_coverage = 0.55;
+  /// - the mean |sin| of the angle between the image gradient and the ellipse's normal at the
+  ///   inliers (Ellipse::gradient_deviation): texture edges that happen to lie on an ellipse run
+  ///   across it. The true ellipses of the labelled pictures stay below 0.24. 1 = off.
+  double max_gradient_deviation = 0.25;
   // Step 7: scale-aware second pass on small candidates.
-  int refine_upsample = 2;         ///< region upsampling factor; 0 or 1 = no second pass
-  double refine_max_b_px = 10.0;   ///< candidates with b below this get the second pass [px]
-  int refine_max_regions = 4;      ///< at most this many regions per frame
+  int refine_upsample = 2;        ///< region upsampling factor; 0 or 1 = no second pass
+  double refine_max_b_px = 10.0;  ///< candidates with b below this get the second pass [px]
+  int refine_max_regions = 4;     ///< at most this many regions per frame
   /// Step 7 also proposes regions from clusters of neighbouring short contours (a ring at b of
   /// 5-8 px broken into fragments). eval detect --n 1500, 5-8 px recall: seed 1 63.8 -> 68.6 %,
   /// seed 2 62.4 -> 64.5 %, b >= 8 px and false 0 % unchanged; bench detect --frames 100 total
@@ -96,8 +114,8 @@ EllipseParams second_pass_params(const EllipseParams& p, int k);
 /// Step 7's input for region r of src (CV_8UC1): up, the region upsampled k times (bilinear), and
 /// up_map (CV_32FC2), the output position of each of its pixels through point_map (src's own
 /// pixel positions when null). Both buffers are reused when their size fits.
-void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map, cv::Mat& up,
-                     cv::Mat& up_map);
+void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map,
+                     cv::Mat& up, cv::Mat& up_map);
 
 /// The detector with its reusable per-frame buffers (not thread safe; one per thread).
 class EllipseDetector {
@@ -145,8 +163,8 @@ class EllipseDetector {
   };
   /// A small ellipse hypothesis that validation rejected, for the second pass.
   struct Proposal {
-    Ellipse e;         ///< output coordinates
-    cv::Rect raw_box;  ///< its arcs' pixels in the input image
+    Ellipse e;           ///< output coordinates
+    cv::Rect raw_box;    ///< its arcs' pixels in the input image
     bool whole = false;  ///< raw_box holds the whole ellipse (a cluster of contours around it)
   };
 
@@ -164,14 +182,24 @@ class EllipseDetector {
   void propose(const Ellipse& e);
   void refine_small(const cv::Mat& src, const cv::Mat* point_map, std::vector<Ellipse>& found,
                     EllipseStats& st);
-  bool validate_candidate(std::span<const cv::Point2f> pts, Ellipse* e) const;
+  /// Step 6's checks of e against the group's points (and their edge normals, empty if the
+  /// gradient check is off); fills e's coverage, support and the two photograph measures.
+  bool validate_candidate(std::span<const cv::Point2f> pts, std::span<const cv::Point2f> normals,
+                          Ellipse* e) const;
+  /// All points (and edge normals) of the arcs in group into fit_pts_ (fit_nrm_).
+  void gather_group(std::span<const int> group);
+  bool uses_gradient_check() const { return params_.max_gradient_deviation < 1.0; }
+  /// The unit normal of the edge at input pixel q, in output coordinates: the image gradient,
+  /// carried through the point map's local Jacobian if there is one (a gradient is a covector:
+  /// it maps by J^-T). Zero where the gradient or the map degenerates.
+  cv::Point2f edge_normal(const cv::Point& q) const;
   /// Up to n regions (input pixels) from pad-keyed proposals, not covered by regions.
   void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
   bool first_pass(const cv::Mat& gray, EllipseStats& st, const cv::Mat* point_map);
   /// detect (second_pass true: step 7 too) and detect_first_pass.
-  std::vector<Ellipse> run_passes(const cv::Mat& gray, EllipseStats* stats, const cv::Mat* point_map,
-                                  bool second_pass);
+  std::vector<Ellipse> run_passes(const cv::Mat& gray, EllipseStats* stats,
+                                  const cv::Mat* point_map, bool second_pass);
   /// Step 8 on found_.
   std::vector<Ellipse> suppress_duplicates(EllipseStats& st) const;
 
@@ -185,6 +213,8 @@ class EllipseDetector {
   std::vector<Contour> contours_;
   std::vector<int> verts_;
   std::vector<cv::Point2f> arc_pts_;
+  std::vector<cv::Point2f> arc_nrm_;  ///< unit edge normal per arc_pts_ entry (gradient check on)
+  const cv::Mat* cur_map_ = nullptr;  ///< this pass's point map (null: identity)
   std::vector<Arc> arcs_;
   std::vector<int> by_start_x_;
   std::vector<char> used_;
@@ -196,6 +226,7 @@ class EllipseDetector {
   std::vector<ArcStart> arc_starts_;
   std::vector<int> group_;
   std::vector<cv::Point2f> fit_pts_;
+  std::vector<cv::Point2f> fit_nrm_;
   /// Two-arc fits of one frame, by arc pair: open addressing in a table kept across frames (a
   /// new frame bumps the generation instead of freeing entries; no allocation per entry).
   struct PairFitCache {

@@ -61,8 +61,16 @@ class SampsonDistance {
 
 /// Angular coverage of e by the points within inlier_px (Sampson distance): the fraction of
 /// `bins` equal bins of the parametric angle that hold at least one inlier. *support receives the
-/// number of inliers if not null.
+/// number of inliers if not null; *normal_coverage, if not null, the same fraction over bins of
+/// the direction of e's normal at the inliers (see Ellipse::normal_coverage).
 double ellipse_coverage(const Ellipse& e, std::span<const cv::Point2f> pts, double inlier_px,
-                        int* support = nullptr, int bins = 36);
+                        int* support = nullptr, int bins = 36, double* normal_coverage = nullptr);
+
+/// Mean |sin| of the angle between normals[i] (the edge's own normal at pts[i], e.g. the image
+/// gradient's direction; any length, zero = unknown) and e's normal at pts[i], over the points
+/// within inlier_px of e (Sampson distance) with a known normal; 1 if there is none. Edge pixels
+/// that lie on e but run across it (texture, a corner's other side) raise it.
+double gradient_deviation(const Ellipse& e, std::span<const cv::Point2f> pts,
+                          std::span<const cv::Point2f> normals, double inlier_px);
 
 }  // namespace alight

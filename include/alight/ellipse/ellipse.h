@@ -20,6 +20,13 @@ struct Ellipse {
   double coverage =
       0.0;  ///< fraction of the ellipse's parametric angle covered by inlier edge points, [0, 1]
   int support = 0;  ///< number of inlier edge points
+  /// Fraction of the ellipse's normal direction covered by inliers, [0, 1]: the share of its
+  /// turning that edges support. Equals coverage for a circle; lower for an elongated ellipse
+  /// whose tight ends are missing (e.g. a leaf's two sides). 0 where not measured.
+  double normal_coverage = 0.0;
+  /// Mean |sin| of the angle between the image gradient and the ellipse's normal at the inliers,
+  /// [0, 1]: 0 where the edges run along the ellipse. 0 where not measured.
+  double gradient_deviation = 0.0;
 
   /// Conic matrix C with [x y 1] C [x y 1]^T = 0 on the ellipse, negative inside, normalised so
   /// that C(2,2) corresponds to the unit-circle form: x^T C x = |R^T (p - c)|_{diag(1/a^2,1/b^2)}

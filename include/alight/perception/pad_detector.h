@@ -40,17 +40,24 @@ enum class RectifyMode {
   kWholeImage,  ///< remap the whole frame first (the paper's way)
 };
 
+/// The ellipse detector's parameters for the landpad pipeline: the defaults (the paper's), without
+/// the two photograph checks (EllipseParams::min_normal_coverage, max_gradient_deviation). The
+/// matcher verifies every candidate here, and a ring seen at 70-85 deg loses its tight ends to
+/// blur: with the normal-coverage check, `alight eval detect --n 1500 --seed 1` found 5 fewer
+/// pads (5-8 px recall 80.9 -> 79.8 %) and no fewer false ones (0).
+EllipseParams pad_ellipse_params();
+
 struct PadDetectorParams {
   double pad_radius_m = 0.135;  ///< r: the ring's outer radius
   RectifyMode rectify_mode = RectifyMode::kEdgePoints;
-  EllipseParams ellipse;
+  EllipseParams ellipse = pad_ellipse_params();
   LandpadMatchParams match;
   /// A landpad lies flat: a solution whose normal is more than 40 deg from "up" (the drone's
   /// attitude, or level) is not plausible. The paper's pitch constraint alone (90 deg) lets
   /// small blobs on walls and ceilings through.
   DisambiguationParams disambiguation{40.0};
   TravelParams travel;
-  int max_candidates = 12;      ///< ellipses tried by the matcher per frame, best first
+  int max_candidates = 12;  ///< ellipses tried by the matcher per frame, best first
   /// A pad farther than this is not believed (at 8 m its image is a few pixels: anything that
   /// "matches" there is a blob), m.
   double max_distance_m = 8.0;
@@ -88,8 +95,8 @@ struct RefinedCandidate {
 std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
                                                           const PadImage& image,
                                                           const Eigen::Matrix3d& K_rect,
-                                                          const Ellipse& start, double radius_used_m,
-                                                          double pad_radius_m,
+                                                          const Ellipse& start,
+                                                          double radius_used_m, double pad_radius_m,
                                                           const Eigen::Vector3d& forward_in_cam);
 
 /// One of the two circle-pose solutions of a verified pad.
@@ -103,16 +110,16 @@ struct PoseCandidate {
 };
 
 struct PadDetection {
-  EllipseGeometry ellipse_px;      ///< outer circle, undistorted image, calibration's K
-  Ellipse ellipse_rect;            ///< as detected, rectified pixels (K_rect)
-  bool from_inner_edge = false;    ///< the ring's inner edge (0.84 r) was what got detected
-  double residual = 0.0;           ///< ElliFit residual rho
-  double match_score = -1.0;       ///< NCC with the reference
-  double yaw_deg = 0.0;            ///< core/pad_yaw.h, (-90, 90]
+  EllipseGeometry ellipse_px;    ///< outer circle, undistorted image, calibration's K
+  Ellipse ellipse_rect;          ///< as detected, rectified pixels (K_rect)
+  bool from_inner_edge = false;  ///< the ring's inner edge (0.84 r) was what got detected
+  double residual = 0.0;         ///< ElliFit residual rho
+  double match_score = -1.0;     ///< NCC with the reference
+  double yaw_deg = 0.0;          ///< core/pad_yaw.h, (-90, 90]
   Eigen::Vector3d center_cam_m = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal_cam = Eigen::Vector3d::UnitZ();
   Eigen::Matrix3d R_cam_pad = Eigen::Matrix3d::Identity();
-  double distance_m = 0.0;         ///< |t|: camera centre to pad centre
+  double distance_m = 0.0;               ///< |t|: camera centre to pad centre
   std::optional<TravelEstimate> travel;  ///< forward camera only (eq. 18)
   std::vector<PoseCandidate> candidates;
 };
@@ -124,7 +131,7 @@ struct DetectTiming {
 struct DetectResult {
   std::vector<PadDetection> detections;  ///< verified landpads, best first
   DetectTiming timing;
-  int ellipses = 0;                      ///< ellipses found before matching
+  int ellipses = 0;  ///< ellipses found before matching
   /// The ellipse detector's second pass (step 7) ran: the first pass gave no verified landpad.
   bool second_pass = false;
   EllipseStats ellipse_stats;
@@ -167,6 +174,7 @@ class PadDetector {
 };
 
 /// Draws detections like the paper's Fig. 5 (ellipse, H axes, normal) on a BGR copy of `raw`.
-cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& detector, const DetectResult& result);
+cv::Mat draw_detections(const cv::Mat& raw, const PadDetector& detector,
+                        const DetectResult& result);
 
 }  // namespace alight
