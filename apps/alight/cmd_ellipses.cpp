@@ -111,7 +111,11 @@ int run_ellipses(const EllipsesOptions& opt) {
                                  {"a", e.a},
                                  {"b", e.b},
                                  {"theta_deg", e.theta * 180.0 / M_PI},
-                                 {"residual", e.residual}});
+                                 {"residual", e.residual},
+                                 {"coverage", e.coverage},
+                                 {"normal_coverage", e.normal_coverage},
+                                 {"gradient_deviation", e.gradient_deviation},
+                                 {"support", e.support}});
       j["ms"] = ms;
       fmt::print("{}\n", j.dump());
     } else {
