@@ -111,11 +111,10 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
   std::vector<double> ms_ours, ms_ed;
   nlohmann::json images = nlohmann::json::array();
   std::string draft = fmt::format(
-      "# Draft truth from `alight eval ellipses --draft`: every ellipse that either detector "
-      "found\n"
-      "# (duplicates merged at IoU >= min_iou), numbered as in the overlay's p<i>. Delete the "
-      "false\n"
-      "# ones, add the missed ones, and say in each note what was labelled.\n"
+      "# Draft truth from `alight eval ellipses --draft`: every ellipse that either\n"
+      "# detector found (duplicates merged at IoU >= min_iou), numbered as in the overlay's\n"
+      "# p<i>. Delete the false ones, add the missed ones, and say in each note what was\n"
+      "# labelled.\n"
       "source_dir: {}\nmin_iou: {}\nimages:\n",
       dir, set->min_iou);
   if (!opt.json)

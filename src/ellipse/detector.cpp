@@ -316,7 +316,7 @@ cv::Point2f EllipseDetector::edge_normal(const cv::Point& q) const {
         (m.at<cv::Point2f>(y1, q.x) - m.at<cv::Point2f>(y0, q.x)) / float(y1 - y0);
     const float det = jx.x * jy.y - jy.x * jx.y;
     if (!(std::fabs(det) > 1e-12f)) return {0.0f, 0.0f};
-    // J^-T g, up to the factor 1/det (its sign is kept, so the normal keeps its side).
+    // J^-T g (the adjugate's transpose times g, over det).
     nx = (jy.y * gx - jx.y * gy) / det;
     ny = (-jy.x * gx + jx.x * gy) / det;
   }

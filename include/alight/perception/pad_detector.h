@@ -44,7 +44,9 @@ enum class RectifyMode {
 /// the two photograph checks (EllipseParams::min_normal_coverage, max_gradient_deviation). The
 /// matcher verifies every candidate here, and a ring seen at 70-85 deg loses its tight ends to
 /// blur: with the normal-coverage check, `alight eval detect --n 1500 --seed 1` found 5 fewer
-/// pads (5-8 px recall 80.9 -> 79.8 %) and no fewer false ones (0).
+/// pads (5-8 px recall 80.9 -> 79.8 %) and no fewer false ones (0). The gradient check alone
+/// (through the rectification map's Jacobian) changed nothing on seeds 1 and 2: same recall,
+/// same frames with a false detection (0 and 2); it is off to save its per-point work.
 EllipseParams pad_ellipse_params();
 
 struct PadDetectorParams {
