@@ -27,6 +27,8 @@ struct EvalEllipsesOptions {
   int repeat = 5;
   double max_residual = EllipseParams{}.max_residual;  // the paper's rho (0.075)
   bool paper_validation = false;  // without the two photograph checks (detector.h)
+  int synthetic = 0;              // > 0: this many synthetic occlusion scenes instead of photos
+  unsigned seed = 1000;           // first synthetic scene
   std::string overlay_dir;
   bool detections = false;
   bool json = false;
@@ -74,9 +76,75 @@ nlohmann::json ellipse_json(const Ellipse& e) {
       {"cx", e.cx}, {"cy", e.cy}, {"a", e.a}, {"b", e.b}, {"theta_deg", e.theta * 180.0 / M_PI}};
 }
 
+EllipseParams our_params(const EvalEllipsesOptions& opt) {
+  EllipseParams params;
+  params.max_residual = opt.max_residual;
+  if (opt.paper_validation) {
+    params.min_normal_coverage = 0;
+    params.max_gradient_deviation = 1;
+  }
+  return params;
+}
+
+// --synthetic N: both detectors on N occlusion scenes (photo_eval.h), recall by the visible
+// fraction of each outline, and false detections (matching no ellipse at min_iou).
+int run_synthetic(const EvalEllipsesOptions& opt) {
+  const EllipseParams params = our_params(opt);
+  if (auto e = params.validate(); !e.empty()) return fail(e);
+  EllipseDetector ours(params);
+  constexpr double kMinIou = 0.8;
+  constexpr int kBins = 4;
+  const char* bin_names[kBins] = {"at least 0.9", "0.6 - 0.9", "0.4 - 0.6", "below 0.4"};
+  auto bin_of = [](double v) { return v >= 0.9 ? 0 : v >= 0.6 ? 1 : v >= 0.4 ? 2 : 3; };
+  int truth[kBins] = {}, found[2][kBins] = {}, false_pos[2] = {};
+  double ms[2] = {};
+  for (int i = 0; i < opt.synthetic; ++i) {
+    const eval::OcclusionScene sc = eval::occlusion_scene(opt.seed + unsigned(i));
+    for (double v : sc.visible) ++truth[bin_of(v)];
+    for (int d = 0; d < 2; ++d) {
+      const auto t0 = Clock::now();
+      const std::vector<Ellipse> det =
+          d == 0 ? ours.detect(sc.image) : eval::edge_drawing_ellipses(sc.image);
+      ms[d] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+      std::vector<int> f2t;
+      eval::match_ellipses(sc.ellipses, det, kMinIou, &f2t);
+      for (int t : f2t) {
+        if (t >= 0)
+          ++found[d][bin_of(sc.visible[size_t(t)])];
+        else
+          ++false_pos[d];
+      }
+    }
+    if (!opt.json && (i + 1) % 50 == 0)
+      fmt::print(stderr, "  {} of {} scenes\n", i + 1, opt.synthetic);
+  }
+  if (opt.json) {
+    nlohmann::json j = {{"scenes", opt.synthetic}, {"seed", opt.seed}, {"min_iou", kMinIou}};
+    for (int b = 0; b < kBins; ++b)
+      j["visible"].push_back({{"bin", bin_names[b]},
+                              {"truth", truth[b]},
+                              {"ours", found[0][b]},
+                              {"edgedrawing", found[1][b]}});
+    j["false"] = {{"ours", false_pos[0]}, {"edgedrawing", false_pos[1]}};
+    j["ms"] = {{"ours", ms[0]}, {"edgedrawing", ms[1]}};
+    fmt::print("{}\n", j.dump());
+    return 0;
+  }
+  fmt::print("{} synthetic occlusion scenes from seed {} (IoU >= {:.2f} counts as found)\n",
+             opt.synthetic, opt.seed, kMinIou);
+  fmt::print("  {:<16} {:>6} {:>6} {:>12}\n", "outline visible", "truth", "ours", "EdgeDrawing");
+  for (int b = 0; b < kBins; ++b)
+    fmt::print("  {:<16} {:>6} {:>6} {:>12}\n", bin_names[b], truth[b], found[0][b], found[1][b]);
+  fmt::print("  {:<16} {:>6} {:>6} {:>12}\n", "false", "-", false_pos[0], false_pos[1]);
+  fmt::print("  {:<16} {:>6} {:>6.0f} {:>12.0f}\n", "ms in all", "-", ms[0], ms[1]);
+  return 0;
+}
+
 int run_eval_ellipses(const EvalEllipsesOptions& opt) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
   if (opt.repeat < 1) return fail("--repeat must be at least 1");
+  if (opt.synthetic < 0) return fail("--synthetic must be >= 0");
+  if (opt.synthetic > 0) return run_synthetic(opt);
   auto set = eval::load_photo_truth(opt.truth);
   if (!set) return fail(set.error());
   // A relative source_dir in the truth file is relative to the truth file's own directory.
@@ -98,12 +166,7 @@ int run_eval_ellipses(const EvalEllipsesOptions& opt) {
     if (ec) return fail(fmt::format("cannot create {}: {}", opt.overlay_dir, ec.message()));
   }
 
-  EllipseParams params;
-  params.max_residual = opt.max_residual;
-  if (opt.paper_validation) {
-    params.min_normal_coverage = 0;
-    params.max_gradient_deviation = 1;
-  }
+  const EllipseParams params = our_params(opt);
   if (auto e = params.validate(); !e.empty()) return fail(e);
   EllipseDetector ours(params);
   int status = 0, evaluated = 0;
@@ -323,6 +386,10 @@ const CommandRegistrar kRegistrar{
              "--max-residual", opt->max_residual,
              "Our detector's residual threshold (ElliFit rho; the paper's 0.075 by default)")
           ->capture_default_str();
+      cmd->add_option("--synthetic", opt->synthetic,
+                      "Instead of the photographs: N synthetic scenes of overlapping ellipses with "
+                      "exact truth, recall by how much of each outline is visible");
+      cmd->add_option("--seed", opt->seed, "First synthetic scene")->capture_default_str();
       cmd->add_flag(
           "--paper-validation", opt->paper_validation,
           "Our detector with the paper's validation alone (no normal-coverage and gradient "

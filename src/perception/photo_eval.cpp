@@ -6,7 +6,10 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/ximgproc.hpp>
+#include <random>
 #include <set>
 
 namespace alight::eval {
@@ -40,7 +43,12 @@ cv::Point2d half_box(const Ellipse& e) {
 // Point-in-ellipse test with the rotation computed once.
 struct InsideTest {
   explicit InsideTest(const Ellipse& e)
-      : cx(e.cx), cy(e.cy), c(std::cos(e.theta)), s(std::sin(e.theta)), inv_a(1 / e.a), inv_b(1 / e.b) {}
+      : cx(e.cx),
+        cy(e.cy),
+        c(std::cos(e.theta)),
+        s(std::sin(e.theta)),
+        inv_a(1 / e.a),
+        inv_b(1 / e.b) {}
   bool operator()(double x, double y) const {
     const double dx = x - cx, dy = y - cy;
     const double u = (c * dx + s * dy) * inv_a, v = (-s * dx + c * dy) * inv_b;
@@ -74,7 +82,8 @@ Result<PhotoSet> load_photo_truth(const std::string& path) {
     }
     if (root["source_dir"]) set.source_dir = root["source_dir"].as<std::string>();
     if (root["min_iou"]) set.min_iou = root["min_iou"].as<double>();
-    if (!(set.min_iou > 0 && set.min_iou <= 1)) return bad(root["min_iou"], "min_iou must be in (0, 1]");
+    if (!(set.min_iou > 0 && set.min_iou <= 1))
+      return bad(root["min_iou"], "min_iou must be in (0, 1]");
     const YAML::Node images = root["images"];
     if (!images || !images.IsSequence()) return bad(root, "'images' must be a list");
     std::set<std::string> seen;
@@ -88,15 +97,18 @@ Result<PhotoSet> load_photo_truth(const std::string& path) {
       PhotoTruth t;
       if (!im["file"]) return bad(im, "an image without 'file'");
       t.file = im["file"].as<std::string>();
-      if (!seen.insert(t.file).second) return bad(im["file"], fmt::format("{} is listed twice", t.file));
+      if (!seen.insert(t.file).second)
+        return bad(im["file"], fmt::format("{} is listed twice", t.file));
       if (im["note"]) t.note = im["note"].as<std::string>();
-      for (auto [key, list] : {std::pair{"ellipses", &t.ellipses}, std::pair{"ignore", &t.ignore}}) {
+      for (auto [key, list] :
+           {std::pair{"ellipses", &t.ellipses}, std::pair{"ignore", &t.ignore}}) {
         const YAML::Node es = im[key];
         if (!es) continue;
         if (!es.IsSequence())
           return bad(es, fmt::format("'{}' must be a list of [cx, cy, a, b, theta_deg]", key));
         for (const YAML::Node& e : es) {
-          if (!e.IsSequence() || e.size() != 5) return bad(e, "an ellipse must be [cx, cy, a, b, theta_deg]");
+          if (!e.IsSequence() || e.size() != 5)
+            return bad(e, "an ellipse must be [cx, cy, a, b, theta_deg]");
           const double cx = e[0].as<double>(), cy = e[1].as<double>(), a = e[2].as<double>(),
                        b = e[3].as<double>(), th = e[4].as<double>();
           if (!(b > 0 && a >= b) || !std::isfinite(cx) || !std::isfinite(cy) || !std::isfinite(th))
@@ -162,7 +174,8 @@ MatchCount match_ellipses(const std::vector<Ellipse>& truth, const std::vector<E
       // IoU <= the smaller area over the larger: most pairs need no count.
       const double at = truth[t].a * truth[t].b, af = found[f].a * found[f].b;
       if (!(std::min(at, af) >= min_iou * std::max(at, af))) continue;
-      if (const double iou = ellipse_iou(truth[t], found[f]); iou >= min_iou) pairs.push_back({iou, t, f});
+      if (const double iou = ellipse_iou(truth[t], found[f]); iou >= min_iou)
+        pairs.push_back({iou, t, f});
     }
   std::sort(pairs.begin(), pairs.end(), [](const Pair& p, const Pair& q) { return p.iou > q.iou; });
   std::vector<int> f2t(found.size(), -1), t2f(truth.size(), -1);
@@ -186,6 +199,65 @@ MatchCount match_ellipses(const std::vector<Ellipse>& truth, const std::vector<E
   m.ignored = int(std::count(f2t.begin(), f2t.end(), -2));
   if (found_to_truth) *found_to_truth = std::move(f2t);
   return m;
+}
+
+OcclusionScene occlusion_scene(unsigned seed) {
+  std::mt19937 rng(seed);
+  auto U = [&](double lo, double hi) {
+    return std::uniform_real_distribution<double>(lo, hi)(rng);
+  };
+  constexpr int kW = 640, kH = 360;
+  OcclusionScene sc;
+  // Background: smooth clouds around mid-grey (std 30 grey levels, features of ~6 px and up).
+  cv::Mat tex(kH / 6 + 1, kW / 6 + 1, CV_32F);
+  cv::RNG(seed).fill(tex, cv::RNG::NORMAL, 128, 30);
+  cv::resize(tex, tex, cv::Size(kW, kH), 0, 0, cv::INTER_CUBIC);
+  tex.convertTo(sc.image, CV_8U);
+  const int n = 4 + int(U(0, 6));
+  constexpr int kShift = 4;
+  for (int i = 0; i < n; ++i) {
+    const double b = U(10, 70), a = b * U(1.0, 2.0);
+    Ellipse e;
+    e.cx = U(0, kW);
+    e.cy = U(0, kH);
+    e.a = a;
+    e.b = b;
+    e.theta = U(-1.5, 1.5);
+    const double grey = U(0, 1) < 0.5 ? U(0, 90) : U(165, 255);
+    cv::ellipse(sc.image, cv::Point(int(std::lround(e.cx * 16)), int(std::lround(e.cy * 16))),
+                cv::Size(int(std::lround(e.a * 16)), int(std::lround(e.b * 16))),
+                e.theta * 180.0 / M_PI, 0, 360, cv::Scalar(grey), cv::FILLED, cv::LINE_AA, kShift);
+    sc.ellipses.push_back(e);
+  }
+  cv::GaussianBlur(sc.image, sc.image, cv::Size(0, 0), U(0.5, 1.5));
+  cv::Mat noise(sc.image.size(), CV_16S), f;
+  cv::RNG(seed + 7).fill(noise, cv::RNG::NORMAL, 0, U(1, 5));
+  sc.image.convertTo(f, CV_16S);
+  f += noise;
+  f.convertTo(sc.image, CV_8U);
+  std::vector<uchar> jpeg;
+  cv::imencode(".jpg", sc.image, jpeg, {cv::IMWRITE_JPEG_QUALITY, int(U(60, 95))});
+  sc.image = cv::imdecode(jpeg, cv::IMREAD_GRAYSCALE);
+  for (size_t i = 0; i < sc.ellipses.size(); ++i) {
+    const Ellipse& e = sc.ellipses[i];
+    const double c = std::cos(e.theta), s = std::sin(e.theta);
+    constexpr int kSamples = 180;
+    int seen = 0;
+    for (int k = 0; k < kSamples; ++k) {
+      const double t = 2 * M_PI * k / kSamples, u = e.a * std::cos(t), w = e.b * std::sin(t);
+      const double x = e.cx + c * u - s * w, y = e.cy + s * u + c * w;
+      bool visible = x >= 2 && y >= 2 && x < kW - 2 && y < kH - 2;
+      for (size_t j = i + 1; visible && j < sc.ellipses.size(); ++j) {
+        const Ellipse& q = sc.ellipses[j];
+        const double dx = x - q.cx, dy = y - q.cy, cq = std::cos(q.theta), sq = std::sin(q.theta);
+        const double uu = (cq * dx + sq * dy) / (q.a + 2), vv = (-sq * dx + cq * dy) / (q.b + 2);
+        visible = uu * uu + vv * vv >= 1;
+      }
+      seen += visible;
+    }
+    sc.visible.push_back(double(seen) / kSamples);
+  }
+  return sc;
 }
 
 }  // namespace alight::eval

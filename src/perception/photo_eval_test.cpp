@@ -169,5 +169,50 @@ TEST(PhotoEval, TheShippedLabelsLoad) {
   }
 }
 
+TEST(PhotoEval, OcclusionScenesAreDeterministicAndTheirVisibilityIsWhatIsDrawn) {
+  const OcclusionScene a = occlusion_scene(1234), b = occlusion_scene(1234);
+  ASSERT_EQ(a.image.type(), CV_8UC1);
+  EXPECT_EQ(a.image.size(), cv::Size(640, 360));
+  EXPECT_EQ(cv::norm(a.image, b.image, cv::NORM_INF), 0.0);
+  ASSERT_EQ(a.ellipses.size(), b.ellipses.size());
+  int scenes_with_hidden_outlines = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const OcclusionScene sc = occlusion_scene(seed);
+    ASSERT_GE(sc.ellipses.size(), 4u);
+    ASSERT_LE(sc.ellipses.size(), 9u);
+    ASSERT_EQ(sc.visible.size(), sc.ellipses.size());
+    // Independently: paint each ellipse's index in drawing order (no antialiasing) and read the
+    // label just inside each outline (at 0.9 of its size: the 2 px margin of the visibility rule
+    // is within it for b >= 10 px). A point reads its own label iff no later ellipse covers it.
+    cv::Mat labels(360, 640, CV_8UC1, cv::Scalar(255));
+    for (size_t i = 0; i < sc.ellipses.size(); ++i) {
+      const Ellipse& e = sc.ellipses[i];
+      cv::ellipse(
+          labels,
+          cv::RotatedRect(cv::Point2f(float(e.cx), float(e.cy)),
+                          cv::Size2f(float(2 * e.a), float(2 * e.b)), float(e.theta * 180 / M_PI)),
+          cv::Scalar(double(i)), cv::FILLED);
+    }
+    bool hidden = false;
+    for (size_t i = 0; i < sc.ellipses.size(); ++i) {
+      const Ellipse& e = sc.ellipses[i];
+      const double c = std::cos(e.theta), s = std::sin(e.theta);
+      int own = 0, n = 0;
+      for (int k = 0; k < 180; ++k) {
+        const double t = 2 * M_PI * k / 180;
+        const double u = 0.9 * e.a * std::cos(t), w = 0.9 * e.b * std::sin(t);
+        const int x = int(std::lround(e.cx + c * u - s * w)),
+                  y = int(std::lround(e.cy + s * u + c * w));
+        ++n;
+        own += x >= 2 && y >= 2 && x < 638 && y < 358 && labels.at<uint8_t>(y, x) == int(i);
+      }
+      EXPECT_NEAR(sc.visible[i], double(own) / n, 0.15) << "seed " << seed << " ellipse " << i;
+      hidden |= sc.visible[i] < 0.9;
+    }
+    scenes_with_hidden_outlines += hidden;
+  }
+  EXPECT_GE(scenes_with_hidden_outlines, 10);  // the scenes do test partial outlines
+}
+
 }  // namespace
 }  // namespace alight::eval

@@ -66,4 +66,17 @@ MatchCount match_ellipses(const std::vector<Ellipse>& truth, const std::vector<E
                           double min_iou, std::vector<int>* found_to_truth = nullptr,
                           const std::vector<Ellipse>& ignore = {});
 
+/// A synthetic stand-in for photographs of piled round objects, with exact truth: 4-9 filled
+/// ellipses (b 10-70 px, a/b 1-2, each darker or brighter than a cloudy grey background, so
+/// that an outline's edge polarity can change along it) drawn one over another, then blur
+/// (0.5-1.5 px), noise (1-5 grey levels) and JPEG (quality 60-95). Deterministic in seed.
+struct OcclusionScene {
+  cv::Mat image;                  ///< CV_8UC1, 640 x 360
+  std::vector<Ellipse> ellipses;  ///< in drawing order (later ones cover earlier ones)
+  /// Per ellipse: the fraction of its outline left visible (not under a later ellipse, 2 px
+  /// of margin, and inside the image), from 180 samples of the parametric angle.
+  std::vector<double> visible;
+};
+OcclusionScene occlusion_scene(unsigned seed);
+
 }  // namespace alight::eval
