@@ -58,8 +58,9 @@ struct EllipseParams {
   double group_back_turn_deg = 15.0;  ///< tolerated turn against the convexity across a gap [deg]
   /// End points are pixel positions, so a gap's direction is known only to about
   /// atan(this / gap): the back-turn tolerance across a gap widens by that much. Without it, a
-  /// 2 px gap with a 1 px step (a contour broken at a junction) reads as a 27 deg turn and the
-  /// arcs never join (a toy disc's outline in rubberwhale1, `make eval-photos`). [px]
+  /// 2 px gap with a 1 px step (a contour broken at a junction) reads as a 17 deg turn against
+  /// the convexity, beyond group_back_turn_deg, and the arcs never join (a toy disc's outline in
+  /// rubberwhale1, `make eval-photos`; test ArcLink.*). [px]
   double group_end_uncertainty_px = 0.7;
   // Step 6: fitting and validation.
   double max_residual = 0.075;     ///< paper's rho (ellifit.h): RMS Sampson distance / sqrt(a b)
@@ -75,8 +76,9 @@ struct EllipseParams {
   /// ellipses from 35 to 14 and keep all 22 found; on the held-out skimage pictures, 23 -> 9,
   /// all 34 kept.
   /// - the share of the ellipse's normal direction covered by inliers (Ellipse::normal_coverage):
-  ///   two parallel sides of a leaf or a fold cover the parametric angle cheaply, not the tight
-  ///   ends of the elongated ellipse they fit;
+  ///   two roughly parallel edges (a leaf, a fold, a print) cover the parametric angle of the
+  ///   elongated ellipse they fit cheaply, but not its tight ends (alone: 35 -> 23 false on the
+  ///   opencv-doc pictures, none of the found lost);
   double min_normal_coverage = 0.55;
   /// - the mean |sin| of the angle between the image gradient and the ellipse's normal at the
   ///   inliers (Ellipse::gradient_deviation): texture edges that happen to lie on an ellipse run
