@@ -75,6 +75,11 @@ std::string EllipseParams::validate() const {
     return "min_normal_coverage must be in [0, 1]";
   if (!(max_gradient_deviation >= 0 && max_gradient_deviation <= 1))
     return "max_gradient_deviation must be in [0, 1] (1 = off)";
+  if (!(partial_min_coverage >= 0 && partial_min_coverage <= 1))
+    return "partial_min_coverage must be in [0, 1]";
+  if (!(partial_max_residual >= 0)) return "partial_max_residual must be >= 0";
+  if (!(partial_max_gradient_deviation >= 0 && partial_max_gradient_deviation <= 1))
+    return "partial_max_gradient_deviation must be in [0, 1]";
   if (refine_upsample < 0 || refine_upsample > 4) return "refine_upsample must be in [0, 4]";
   if (!(refine_max_b_px >= 0)) return "refine_max_b_px must be >= 0";
   if (refine_max_regions < 0) return "refine_max_regions must be >= 0";
@@ -347,13 +352,18 @@ bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts,
                                  p.min_normal_coverage > 0 ? &normal_coverage : nullptr);
   e->support = support;
   e->normal_coverage = normal_coverage;
-  if (e->coverage < p.min_coverage) return false;
-  if (support < p.min_support_ratio * e->perimeter() * e->coverage) return false;
-  if (normal_coverage < p.min_normal_coverage) return false;
-  if (uses_gradient_check()) {
+  if (uses_gradient_check())
     e->gradient_deviation = gradient_deviation(*e, pts, normals, p.inlier_px);
-    if (e->gradient_deviation > p.max_gradient_deviation) return false;
-  }
+  // A partial outline with strong evidence (a tight fit whose edges run along it) passes with
+  // less coverage (photograph mode only: it needs the gradient check).
+  const bool strong_partial = uses_gradient_check() && e->coverage >= p.partial_min_coverage &&
+                              normal_coverage >= p.partial_min_coverage &&
+                              e->residual < p.partial_max_residual &&
+                              e->gradient_deviation <= p.partial_max_gradient_deviation;
+  if (e->coverage < p.min_coverage && !strong_partial) return false;
+  if (support < p.min_support_ratio * e->perimeter() * e->coverage) return false;
+  if (normal_coverage < p.min_normal_coverage && !strong_partial) return false;
+  if (uses_gradient_check() && e->gradient_deviation > p.max_gradient_deviation) return false;
   return true;
 }
 

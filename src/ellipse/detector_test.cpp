@@ -166,6 +166,44 @@ TEST(ArcLink, APixelStepAcrossATwoPixelGapStillLinks) {
   EXPECT_NEAR(arc_link::cost(p1, t1, along, t1, lim), 8.0f, 1e-2f);
 }
 
+TEST(EllipseDetector, APartialOutlineWithStrongEvidenceCounts) {
+  // Discs with 55 % of their outline visible (the rest behind an object of the background's
+  // grey): below the 60 % coverage, but fitted to a fraction of a pixel along their gradients.
+  cv::Mat img(240, 640, CV_8UC1, cv::Scalar(60));
+  std::vector<Ellipse> truth;
+  for (int i = 0; i < 3; ++i) {
+    const Ellipse g = make_ellipse(110.3 + 200 * i, 120.6, 45 + 5 * i, 38 + 3 * i, 0.2 * i);
+    fill_ellipse(img, g, 200);
+    truth.push_back(g);
+  }
+  // Visible: the parametric angles within +-99 deg of the right vertex (55 % of the outline).
+  for (const Ellipse& g : truth) {
+    const double c = std::cos(g.theta), s = std::sin(g.theta);
+    const double t0 = 99 * M_PI / 180;
+    std::vector<cv::Point> hide;
+    for (int k = 0; k <= 40; ++k) {
+      const double t = t0 + (2 * M_PI - 2 * t0) * k / 40;
+      const double u = 1.3 * g.a * std::cos(t), v = 1.3 * g.b * std::sin(t);
+      hide.emplace_back(int(std::lround(g.cx + c * u - s * v)),
+                        int(std::lround(g.cy + s * u + c * v)));
+    }
+    hide.emplace_back(int(std::lround(g.cx)), int(std::lround(g.cy)));
+    cv::fillConvexPoly(img, hide, cv::Scalar(60), cv::LINE_AA);
+  }
+  add_noise(img, 2.0, 31);
+  const auto found = detect_ellipses(img);
+  for (const Ellipse& g : truth) {
+    const Ellipse* d = find_match(found, g);
+    ASSERT_NE(d, nullptr) << "missed the partial ellipse at " << g.cx;
+    EXPECT_LT(d->coverage, 0.6);
+    EXPECT_GE(d->coverage, 0.5);
+  }
+  EllipseParams strict;
+  strict.partial_max_residual = 0;  // partial outlines off: 60 % coverage, as the paper
+  const auto strict_found = detect_ellipses(img, strict);
+  for (const Ellipse& g : truth) EXPECT_EQ(find_match(strict_found, g), nullptr);
+}
+
 TEST(EllipseDetector, NoEllipsesWithoutEllipses) {
   EllipseDetector det;
   EXPECT_TRUE(det.detect(cv::Mat()).empty());

@@ -74,7 +74,7 @@ struct EllipseParams {
   /// pipeline turns them off: its matcher verifies every candidate; see pad_ellipse_params()).
   /// Measured by `make eval-photos` (README): on the opencv-doc pictures they cut the false
   /// ellipses from 35 to 14 and keep all 22 found; on the held-out skimage pictures, 23 -> 9,
-  /// all 34 kept.
+  /// all 34 kept (with the partial outlines below: 23 / 14 and 34 / 10).
   /// - the share of the ellipse's normal direction covered by inliers (Ellipse::normal_coverage):
   ///   two roughly parallel edges (a leaf, a fold, a print) cover the parametric angle of the
   ///   elongated ellipse they fit cheaply, but not its tight ends (alone: 35 -> 23 false on the
@@ -84,6 +84,14 @@ struct EllipseParams {
   ///   inliers (Ellipse::gradient_deviation): texture edges that happen to lie on an ellipse run
   ///   across it. The true ellipses of the labelled pictures stay below 0.24. 1 = off.
   double max_gradient_deviation = 0.25;
+  /// A partial outline, covered between partial_min_coverage and min_coverage (and as much of the
+  /// normal direction), still counts when its evidence is strong: rho below
+  /// partial_max_residual and gradient deviation at most partial_max_gradient_deviation. Needs
+  /// the gradient check (off in the landpad pipeline). Chosen on `alight eval ellipses
+  /// --synthetic` and the opencv-doc pictures (see README); residual 0 = off.
+  double partial_min_coverage = 0.5;
+  double partial_max_residual = 0.02;
+  double partial_max_gradient_deviation = 0.12;
   // Step 7: scale-aware second pass on small candidates.
   int refine_upsample = 2;        ///< region upsampling factor; 0 or 1 = no second pass
   double refine_max_b_px = 10.0;  ///< candidates with b below this get the second pass [px]
