@@ -349,7 +349,9 @@ bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts,
   int support = 0;
   double normal_coverage = 0.0;
   e->coverage = ellipse_coverage(*e, pts, p.inlier_px, &support, 36,
-                                 p.min_normal_coverage > 0 ? &normal_coverage : nullptr);
+                                 p.min_normal_coverage > 0 || uses_gradient_check()
+                                     ? &normal_coverage
+                                     : nullptr);  // also for the partial-outline rule
   e->support = support;
   e->normal_coverage = normal_coverage;
   if (uses_gradient_check())
