@@ -66,10 +66,7 @@ int run_ellipses(const EllipsesOptions& opt) {
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);  // our own error lines
   EllipseParams params;
   params.max_residual = opt.max_residual;
-  if (opt.paper_validation) {
-    params.min_normal_coverage = 0;
-    params.max_gradient_deviation = 1;
-  }
+  if (opt.paper_validation) params = paper_validation(params);
   if (auto e = params.validate(); !e.empty()) return fail(e);
   EllipseDetector detector(params);
   int status = 0;

@@ -79,11 +79,7 @@ nlohmann::json ellipse_json(const Ellipse& e) {
 EllipseParams our_params(const EvalEllipsesOptions& opt) {
   EllipseParams params;
   params.max_residual = opt.max_residual;
-  if (opt.paper_validation) {
-    params.min_normal_coverage = 0;
-    params.max_gradient_deviation = 1;
-  }
-  return params;
+  return opt.paper_validation ? paper_validation(params) : params;
 }
 
 // --synthetic N: both detectors on N occlusion scenes (photo_eval.h), recall by the visible

@@ -354,8 +354,15 @@ bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts,
                                      : nullptr);  // also for the partial-outline rule
   e->support = support;
   e->normal_coverage = normal_coverage;
-  if (uses_gradient_check())
+  // Below the lowest coverage any rule accepts, the gradient check need not run.
+  const double lowest_coverage =
+      uses_gradient_check() ? std::min(p.min_coverage, p.partial_min_coverage) : p.min_coverage;
+  if (e->coverage < lowest_coverage) return false;
+  if (support < p.min_support_ratio * e->perimeter() * e->coverage) return false;
+  if (uses_gradient_check()) {
     e->gradient_deviation = gradient_deviation(*e, pts, normals, p.inlier_px);
+    if (e->gradient_deviation > p.max_gradient_deviation) return false;
+  }
   // A partial outline with strong evidence (a tight fit whose edges run along it) passes with
   // less coverage (photograph mode only: it needs the gradient check).
   const bool strong_partial = uses_gradient_check() && e->coverage >= p.partial_min_coverage &&
@@ -363,9 +370,7 @@ bool EllipseDetector::validate_candidate(std::span<const cv::Point2f> pts,
                               e->residual < p.partial_max_residual &&
                               e->gradient_deviation <= p.partial_max_gradient_deviation;
   if (e->coverage < p.min_coverage && !strong_partial) return false;
-  if (support < p.min_support_ratio * e->perimeter() * e->coverage) return false;
   if (normal_coverage < p.min_normal_coverage && !strong_partial) return false;
-  if (uses_gradient_check() && e->gradient_deviation > p.max_gradient_deviation) return false;
   return true;
 }
 
@@ -654,6 +659,12 @@ void EllipseDetector::propose(const Ellipse& e) {
 // The lengths that the paper and the defaults give in pixels of the detector's input apply to the
 // upsampled pixels (the ellipses still come out in output coordinates through the region's point
 // map, so lengths compared with output coordinates are divided by k).
+EllipseParams paper_validation(EllipseParams p) {
+  p.min_normal_coverage = 0;
+  p.max_gradient_deviation = 1;  // off, and with it the partial-outline rule
+  return p;
+}
+
 EllipseParams second_pass_params(const EllipseParams& p, int k) {
   EllipseParams f = p;
   const double s = 1.0 / k;

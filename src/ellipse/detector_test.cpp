@@ -113,9 +113,7 @@ cv::Mat cloud_texture(cv::Size size, double blur_sigma, unsigned seed) {
 }
 
 TEST(EllipseDetector, PhotographChecksRejectTextureAndKeepTheEllipses) {
-  EllipseParams paper;  // the paper's validation alone
-  paper.min_normal_coverage = 0;
-  paper.max_gradient_deviation = 1;
+  const EllipseParams paper = paper_validation(EllipseParams{});
   // 24 textures: the paper's validation lets 9 ellipses through (b 4-6 px, a/b up to 3.6, rho
   // 0.044-0.068), the defaults 1.
   int loose_total = 0, strict_total = 0;

@@ -111,12 +111,7 @@ std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& 
   return out;
 }
 
-EllipseParams pad_ellipse_params() {
-  EllipseParams p;
-  p.min_normal_coverage = 0.0;
-  p.max_gradient_deviation = 1.0;
-  return p;
-}
+EllipseParams pad_ellipse_params() { return paper_validation(EllipseParams{}); }
 
 std::string PadDetectorParams::validate() const {
   if (!(pad_radius_m > 0)) return "pad radius must be positive";

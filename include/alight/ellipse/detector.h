@@ -118,6 +118,10 @@ struct EllipseStats {
   int refine_regions = 0, refine_found = 0;  ///< second pass: regions run, ellipses found there
 };
 
+/// p with the paper's validation alone: the photograph checks off (min_normal_coverage 0,
+/// max_gradient_deviation 1, which also turns off the partial-outline rule).
+EllipseParams paper_validation(EllipseParams p);
+
 /// The parameters of step 7's second pass on a region upsampled k times, from the first pass's.
 EllipseParams second_pass_params(const EllipseParams& p, int k);
 
