@@ -24,6 +24,7 @@ struct EllipsesOptions {
   std::string overlay_dir;
   double max_residual = EllipseParams{}.max_residual;
   bool paper_validation = false;
+  bool loose_completion = false;  // the landpad pipeline's loose completion round (detector.h)
 };
 
 void draw_overlay(const cv::Mat& gray, const std::vector<Ellipse>& found, const std::string& path,
@@ -67,6 +68,7 @@ int run_ellipses(const EllipsesOptions& opt) {
   EllipseParams params;
   params.max_residual = opt.max_residual;
   if (opt.paper_validation) params = paper_validation(params);
+  if (opt.loose_completion) params = loose_completion(params);
   if (auto e = params.validate(); !e.empty()) return fail(e);
   EllipseDetector detector(params);
   int status = 0;
@@ -167,6 +169,9 @@ const CommandRegistrar kRegistrar{
       cmd->add_flag("--paper-validation", opt->paper_validation,
                     "The paper's validation alone: without the normal-coverage and gradient checks "
                     "that keep texture out on photographs (the landpad pipeline's setting)");
+      cmd->add_flag("--loose-completion", opt->loose_completion,
+                    "Ellipse-guided completion with the wider band for chains turning less than "
+                    "half a turn (the landpad pipeline's setting; EllipseParams::completion_loose_band)");
       cmd->add_flag("--stats", opt->stats, "Per-step timings and counts on stderr");
       cmd->add_flag("--debug", opt->debug, "Overlay also shows edges and arcs (with --overlay)");
       cmd->callback([run, opt] { *run = [opt] { return run_ellipses(*opt); }; });

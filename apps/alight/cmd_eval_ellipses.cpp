@@ -27,6 +27,7 @@ struct EvalEllipsesOptions {
   int repeat = 5;
   double max_residual = EllipseParams{}.max_residual;  // the paper's rho (0.075)
   bool paper_validation = false;  // without the two photograph checks (detector.h)
+  bool loose_completion = false;  // with the landpad pipeline's loose completion round
   int synthetic = 0;              // > 0: this many synthetic occlusion scenes instead of photos
   unsigned seed = 1000;           // first synthetic scene
   std::string overlay_dir;
@@ -79,6 +80,7 @@ nlohmann::json ellipse_json(const Ellipse& e) {
 EllipseParams our_params(const EvalEllipsesOptions& opt) {
   EllipseParams params;
   params.max_residual = opt.max_residual;
+  if (opt.loose_completion) params = loose_completion(params);
   return opt.paper_validation ? paper_validation(params) : params;
 }
 
@@ -390,6 +392,9 @@ const CommandRegistrar kRegistrar{
           "--paper-validation", opt->paper_validation,
           "Our detector with the paper's validation alone (no normal-coverage and gradient "
           "checks, as in the landpad pipeline)");
+      cmd->add_flag("--loose-completion", opt->loose_completion,
+                    "Our detector with the wider completion band for chains turning less than half "
+                    "a turn (the landpad pipeline's setting; EllipseParams::completion_loose_band)");
       cmd->add_option("--repeat", opt->repeat,
                       "Timed runs per image and detector (the median counts)")
           ->capture_default_str();

@@ -64,6 +64,13 @@ std::string EllipseParams::validate() const {
   if (!(group_back_turn_deg >= 0 && group_back_turn_deg < 90))
     return "group_back_turn_deg must be in [0, 90)";
   if (!(group_end_uncertainty_px >= 0)) return "group_end_uncertainty_px must be >= 0";
+  if (!(completion_loose_band == 0 || completion_loose_band >= 1))
+    return "completion_loose_band must be 0 (off) or >= 1";
+  if (!(refine_completion_loose_band == 0 || refine_completion_loose_band >= 1))
+    return "refine_completion_loose_band must be 0 (off) or >= 1";
+  if (!(completion_loose_min_arc_px >= 0)) return "completion_loose_min_arc_px must be >= 0";
+  if (!(completion_loose_min_chain_px >= 0)) return "completion_loose_min_chain_px must be >= 0";
+  if (!(completion_loose_max_residual > 0)) return "completion_loose_max_residual must be > 0";
   if (!(max_residual > 0)) return "max_residual must be > 0";
   if (!(max_rms_px > 0)) return "max_rms_px must be > 0";
   if (!(inlier_px > 0)) return "inlier_px must be > 0";
@@ -489,6 +496,47 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     return arc_link::cost(ai.p1, ai.t1, aj.p0, aj.t0, limits);
   };
 
+  // The loose round of the ellipse-guided completion (EllipseParams::completion_loose_band):
+  // the arcs within the wider band around hyp join the group one at a time, nearest first; each
+  // stays only if it is long enough, the union still fits tightly and every arc joined so lies on
+  // the union's ellipse. True if any joined.
+  auto chain_length = [&] {
+    double length = 0;
+    for (int g : group_) length += arcs_[g].length;
+    return length;
+  };
+  thread_local std::vector<std::pair<double, int>> loose;  // (mean squared distance to hyp, arc)
+  auto loose_complete = [&](const Ellipse& hyp, int polarity) {
+    const size_t before = group_.size();
+    complete_group(hyp, polarity, p.completion_loose_band);
+    loose.clear();
+    const SampsonDistance dist(hyp);
+    for (size_t g = before; g < group_.size(); ++g) {
+      const Arc& a = arcs_[group_[g]];
+      if (a.length < p.completion_loose_min_arc_px) continue;
+      const int step = std::max(1, (a.end - a.begin) / 24);
+      double sum = 0;
+      int cnt = 0;
+      for (int i = a.begin; i < a.end; i += step, ++cnt) {
+        const double d = dist(arc_pts_[i].x, arc_pts_[i].y);
+        sum += d * d;
+      }
+      loose.emplace_back(sum / std::max(1, cnt), group_[g]);
+    }
+    group_.resize(before);
+    std::sort(loose.begin(), loose.end());
+    for (const auto& [d2, k] : loose) {
+      group_.push_back(k);
+      gather(group_, -1, kMaxGrowFitPoints);
+      ++st.fits;
+      const auto u = ellifit_within(fit_pts_, p.completion_loose_max_residual, p.max_rms_px);
+      bool ok = fit_ok(u) && u->residual < p.completion_loose_max_residual;
+      for (size_t g = before; ok && g < group_.size(); ++g) ok = arc_fits(*u, arcs_[group_[g]]);
+      if (!ok) group_.pop_back();
+    }
+    return group_.size() > before;
+  };
+
   struct Cand {
     float cost;
     int arc;
@@ -564,6 +612,8 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     // Ellipse-guided completion: once the chain turns through a quarter of an ellipse its fit is
     // a usable hypothesis; arcs of the same polarity lying on it join (pieces separated by gaps
     // larger than group_max_gap_px, e.g. where a line crosses the ellipse at a shallow angle).
+    // Where that joins nothing in the first round, a chain turning less than half a turn tries
+    // the wider band (completion_loose_band) around its ellipse, then around its circle.
     if (group_turn >= 0.5 * M_PI && !seed_closed) {
       for (int round = 0; round < 2; ++round) {
         gather(group_, -1, kMaxGrowFitPoints);
@@ -572,6 +622,13 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
         if (!fit_ok(e)) break;
         const size_t before = group_.size();
         complete_group(*e, arcs_[seed].polarity);
+        if (group_.size() == before && round == 0 && p.completion_loose_band > 0 &&
+            group_turn < float(M_PI) && chain_length() >= p.completion_loose_min_chain_px &&
+            !loose_complete(*e, arcs_[seed].polarity)) {
+          gather(group_, -1, kMaxGrowFitPoints);
+          const auto c = circle_fit(fit_pts_);
+          if (c && c->residual * c->a < p.max_rms_px) loose_complete(*c, arcs_[seed].polarity);
+        }
         if (group_.size() == before) break;
         for (size_t g = before; g < group_.size(); ++g) group_turn += arcs_[group_[g]].turn;
       }
@@ -665,6 +722,11 @@ EllipseParams paper_validation(EllipseParams p) {
   return p;
 }
 
+EllipseParams loose_completion(EllipseParams p) {
+  p.completion_loose_band = 4.0;
+  return p;
+}
+
 EllipseParams second_pass_params(const EllipseParams& p, int k) {
   EllipseParams f = p;
   const double s = 1.0 / k;
@@ -672,6 +734,9 @@ EllipseParams second_pass_params(const EllipseParams& p, int k) {
   f.short_segment_px *= s;
   f.group_max_gap_px *= s;
   f.group_end_uncertainty_px *= s;
+  f.completion_loose_band = p.refine_completion_loose_band;
+  f.completion_loose_min_arc_px *= s;
+  f.completion_loose_min_chain_px *= s;
   f.max_rms_px *= s;
   f.inlier_px *= s;
   f.refine_upsample = 0;
@@ -968,8 +1033,8 @@ void EllipseDetector::propose_pad_blobs(const cv::Mat& src, int n, std::vector<c
   }
 }
 
-void EllipseDetector::complete_group(const Ellipse& e, int polarity) {
-  const double tol = 1.5 * params_.inlier_px;
+void EllipseDetector::complete_group(const Ellipse& e, int polarity, double band) {
+  const double tol = band * 1.5 * params_.inlier_px;
   const double reach = e.a + 3 * tol;
   const SampsonDistance dist(e);
   // The cheap rejections without branches first (arcs used, of the other polarity or starting

@@ -180,6 +180,48 @@ std::optional<Ellipse> fit(std::span<const cv::Point2f> pts, const double* limit
 
 std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts) { return fit(pts, nullptr); }
 
+std::optional<Ellipse> circle_fit(std::span<const cv::Point2f> pts) {
+  const size_t n = pts.size();
+  if (n < 3) return std::nullopt;
+  double mx = 0, my = 0;
+  for (const cv::Point2f& q : pts) {
+    mx += q.x;
+    my += q.y;
+  }
+  mx /= double(n);
+  my /= double(n);
+  // Normal equations of [x y 1] (D E F)^T = -(x^2 + y^2) in centred coordinates.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (const cv::Point2f& q : pts) {
+    const double x = q.x - mx, y = q.y - my;
+    const Eigen::Vector3d v(x, y, 1.0);
+    A += v * v.transpose();
+    rhs -= v * (x * x + y * y);
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(A);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().cwiseAbs().minCoeff() > 1e-9 * A.trace()))
+    return std::nullopt;  // collinear or coincident points
+  const Eigen::Vector3d def = ldlt.solve(rhs);
+  const double ux = -0.5 * def[0], uy = -0.5 * def[1];
+  const double r2 = ux * ux + uy * uy - def[2];
+  if (!(r2 > 0) || !std::isfinite(r2)) return std::nullopt;
+  Ellipse c;
+  c.cx = ux + mx;
+  c.cy = uy + my;
+  c.a = c.b = std::sqrt(r2);
+  c.theta = 0;
+  double ss = 0;
+  for (const cv::Point2f& q : pts) {
+    const double d = std::hypot(q.x - c.cx, q.y - c.cy) - c.a;
+    ss += d * d;
+  }
+  c.residual = std::sqrt(ss / double(n)) / c.a;
+  c.support = int(n);
+  c.coverage = 0;
+  return c;
+}
+
 std::optional<Ellipse> ellifit_within(std::span<const cv::Point2f> pts, double max_residual,
                                       double max_rms_px) {
   const double limits[2] = {max_residual, max_rms_px};

@@ -89,6 +89,45 @@ TEST(ElliFit, ToleratesNoiseOnHalfEllipses) {
   expect_close(*f, g, 1.5, 2.0, 0.06);
 }
 
+TEST(CircleFit, RecoversACircleFromAShortNoisyArcBetterThanElliFit) {
+  // The case that motivated it (EllipseParams::completion_loose_band): a third of a disc's
+  // outline, with pixel noise. The circle's two fewer degrees of freedom extrapolate to the rest
+  // of the outline; ElliFit's do not.
+  const Ellipse truth = E(396.4, 144.6, 28, 28, 0);
+  double circle_worst = 0, ellifit_worst = 0;
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const auto pts = sample(truth, -1.1, 1.1, 60, 0.4, seed);  // 126 deg
+    const auto c = circle_fit(pts);
+    ASSERT_TRUE(c);
+    EXPECT_EQ(c->a, c->b);
+    EXPECT_EQ(c->support, 60);
+    EXPECT_NEAR(c->residual * c->a, 0.4 * std::sqrt(2.0 / 3.0), 0.2);  // ~ the radial noise
+    // The worst miss over the whole outline: the far side, 180 deg from the arc.
+    const auto far_side = sample(truth, M_PI - 0.5, M_PI + 0.5, 11, 0, 0);
+    const auto f = ellifit(pts);
+    ASSERT_TRUE(f);
+    for (const auto& q : far_side) {
+      circle_worst = std::max(circle_worst, sampson_distance(*c, q.x, q.y));
+      ellifit_worst = std::max(ellifit_worst, sampson_distance(*f, q.x, q.y));
+    }
+  }
+  // Over 20 arcs: the circle within the strict completion band (1.5 x inlier_px 1.5 = 2.25 px;
+  // measured 1.6 px), ElliFit beyond even the loose one (4 x 2.25 px; measured 32 px).
+  EXPECT_LT(circle_worst, 2.25);
+  EXPECT_GT(ellifit_worst, 9.0);
+}
+
+TEST(CircleFit, RefusesTooFewOrCollinearPoints) {
+  EXPECT_FALSE(circle_fit(std::vector<cv::Point2f>{{0, 0}, {1, 1}}));
+  EXPECT_FALSE(circle_fit(std::vector<cv::Point2f>{{0, 0}, {1, 1}, {2, 2}, {3, 3}}));
+  EXPECT_FALSE(circle_fit(std::vector<cv::Point2f>{{5, 5}, {5, 5}, {5, 5}}));
+  const auto c = circle_fit(std::vector<cv::Point2f>{{10, 0}, {0, 10}, {-10, 0}});
+  ASSERT_TRUE(c);
+  EXPECT_NEAR(c->cx, 0, 1e-4);
+  EXPECT_NEAR(c->cy, 0, 1e-4);
+  EXPECT_NEAR(c->a, 10, 1e-4);
+}
+
 TEST(ElliFit, SmallPixelCircle) {
   // A radius-6 circle quantised to integer pixels, as an edge detector reports it.
   std::vector<cv::Point2f> pts;

@@ -11,6 +11,8 @@
 #include <numbers>
 #include <opencv2/imgproc.hpp>
 
+#include "alight/ellipse/detector.h"
+
 namespace alight::eval {
 namespace {
 
@@ -212,6 +214,31 @@ TEST(PhotoEval, OcclusionScenesAreDeterministicAndTheirVisibilityIsWhatIsDrawn) 
     scenes_with_hidden_outlines += hidden;
   }
   EXPECT_GE(scenes_with_hidden_outlines, 10);  // the scenes do test partial outlines
+}
+
+// The loose completion round (EllipseParams::completion_loose_band) on the synthetic piles: it
+// joins outline pieces that the strict band missed (40 scenes: of the 179 outlines visible
+// >= 60 %, 121 found with it and 115 without; 12 false ones either way).
+TEST(PhotoEval, TheLooseCompletionFindsBrokenOutlinesOfOcclusionScenes) {
+  EllipseDetector strict{EllipseParams{}}, loose{loose_completion(EllipseParams{})};
+  int found[2] = {}, false_pos[2] = {}, truth = 0;
+  for (unsigned seed = 1000; seed < 1040; ++seed) {
+    const OcclusionScene sc = occlusion_scene(seed);
+    for (double v : sc.visible) truth += v >= 0.6;
+    for (int d = 0; d < 2; ++d) {
+      std::vector<int> f2t;
+      match_ellipses(sc.ellipses, (d == 0 ? strict : loose).detect(sc.image), 0.8, &f2t);
+      for (int t : f2t) {
+        if (t < 0)
+          ++false_pos[d];
+        else
+          found[d] += sc.visible[size_t(t)] >= 0.6;
+      }
+    }
+  }
+  EXPECT_EQ(truth, 179);
+  EXPECT_GE(found[1], found[0] + 4) << found[0] << " -> " << found[1];
+  EXPECT_LE(false_pos[1], false_pos[0] + 1) << false_pos[0] << " -> " << false_pos[1];
 }
 
 }  // namespace

@@ -62,6 +62,26 @@ struct EllipseParams {
   /// the convexity, beyond group_back_turn_deg, and the arcs never join (a toy disc's outline in
   /// rubberwhale1, `make eval-photos`; test ArcLink.*). [px]
   double group_end_uncertainty_px = 0.7;
+  /// The ellipse-guided completion joins arcs lying within 1.5 inlier_px of the chain's ellipse.
+  /// From a chain turning less than half a turn, ElliFit extrapolates poorly: a 128 deg arc of a
+  /// disc of r = 28 px gave a = 32.6, b = 29.5 px, off by 5-8 px where the outline's other piece
+  /// lay. When that band joins nothing, the first completion round of such a chain (at least
+  /// completion_loose_min_chain_px long) takes the arcs within this many times the band, around
+  /// the chain's ellipse or, if none of them stays, around the circle fitted to it (circle_fit):
+  /// nearest first, each kept only if it is at least completion_loose_min_arc_px long, the
+  /// union's rho stays below completion_loose_max_residual and every arc so joined lies on the
+  /// union's ellipse (as in growth). 0 = off. Off in the first pass by default:
+  /// - `alight eval ellipses --synthetic 200` (`--loose-completion`: band 4): outlines visible
+  ///   >= 90 / 60-90 / 40-60 % found 389 / 174 / 72 -> 411 / 192 / 76 (EdgeDrawing 424 / 196 /
+  ///   47), false 71 -> 71;
+  /// - but on the held-out skimage pictures it found none more and passed 3 more false ones,
+  ///   round shapes that are no ellipse outline (a helmet, a head); opencv-doc unchanged;
+  /// - and in the landpad pipeline it adds ~0.05 ms per frame (more candidates to match).
+  /// The second pass has its own band (refine_completion_loose_band).
+  double completion_loose_band = 0.0;
+  double completion_loose_min_chain_px = 30.0;  ///< [px]
+  double completion_loose_min_arc_px = 15.0;    ///< [px]
+  double completion_loose_max_residual = 0.03;
   // Step 6: fitting and validation.
   double max_residual = 0.075;     ///< paper's rho (ellifit.h): RMS Sampson distance / sqrt(a b)
   double max_rms_px = 1.5;         ///< and RMS Sampson distance at most this [px]
@@ -101,6 +121,11 @@ struct EllipseParams {
   /// seed 2 62.4 -> 64.5 %, b >= 8 px and false 0 % unchanged; bench detect --frames 100 total
   /// median 3.69 -> 3.97 ms (load ~3; at most 64 clusters fitted, refine_max_regions regions).
   bool refine_clusters = true;
+  /// The second pass's completion_loose_band (its regions are small; photographs are unchanged
+  /// by it). `alight eval detect --n 1500`, seeds 1 / 2 / 3: 5-8 px recall 80.9 / 78.7 / 67.2 ->
+  /// 81.4 / 79.8 / 67.7 %, b >= 8 px 99.7 / 99.6 / 98.8 -> 99.7 / 99.6 / 99.0 %, frames with a
+  /// false detection 0 / 2 / 0 either way; `make eval-photos` and `--synthetic 200` unchanged.
+  double refine_completion_loose_band = 4.0;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
 
@@ -121,6 +146,10 @@ struct EllipseStats {
 /// p with the paper's validation alone: the photograph checks off (min_normal_coverage 0,
 /// max_gradient_deviation 1, which also turns off the partial-outline rule).
 EllipseParams paper_validation(EllipseParams p);
+
+/// p with the loose completion round on (completion_loose_band 4: the landpad pipeline's setting,
+/// `--loose-completion` of `alight ellipses` and `alight eval ellipses`).
+EllipseParams loose_completion(EllipseParams p);
 
 /// The parameters of step 7's second pass on a region upsampled k times, from the first pass's.
 EllipseParams second_pass_params(const EllipseParams& p, int k);
@@ -191,7 +220,7 @@ class EllipseDetector {
                std::span<const int> verts, std::span<const float> seg_len,
                std::span<const float> turn, int first, int last, bool closed);
   int arc_polarity(std::span<const cv::Point> raw, int i0, int i1) const;
-  void complete_group(const Ellipse& e, int polarity);
+  void complete_group(const Ellipse& e, int polarity, double band = 1.0);
   void group_and_fit(std::vector<Ellipse>& found, EllipseStats& st);
   void propose(const Ellipse& e);
   void refine_small(const cv::Mat& src, const cv::Mat* point_map, std::vector<Ellipse>& found,

@@ -36,6 +36,13 @@ std::optional<Ellipse> ellifit(std::span<const cv::Point2f> pts);
 std::optional<Ellipse> ellifit_within(std::span<const cv::Point2f> pts, double max_residual,
                                       double max_rms_px);
 
+/// The least-squares circle through pts (Kasa's algebraic fit, x^2 + y^2 + D x + E y + F = 0
+/// linear in D, E, F, on coordinates centred on the points' mean), as an Ellipse with a = b = r,
+/// theta = 0, residual the RMS radial distance over r (rho's scale) and support = number of
+/// points. A short arc's circle extrapolates better than its ellipse, which has two more degrees
+/// of freedom. nullopt for fewer than 3 points or collinear ones.
+std::optional<Ellipse> circle_fit(std::span<const cv::Point2f> pts);
+
 /// Sampson distance [px] of p to the ellipse (first-order geometric distance).
 double sampson_distance(const Ellipse& e, double x, double y);
 
