@@ -24,7 +24,7 @@ struct EllipsesOptions {
   std::string overlay_dir;
   double max_residual = EllipseParams{}.max_residual;
   bool paper_validation = false;
-  bool loose_completion = false;  // the landpad pipeline's loose completion round (detector.h)
+  bool loose_completion = false;  // the loose completion round in the first pass too (detector.h)
 };
 
 void draw_overlay(const cv::Mat& gray, const std::vector<Ellipse>& found, const std::string& path,
@@ -171,7 +171,8 @@ const CommandRegistrar kRegistrar{
                     "that keep texture out on photographs (the landpad pipeline's setting)");
       cmd->add_flag("--loose-completion", opt->loose_completion,
                     "Ellipse-guided completion with the wider band for chains turning less than "
-                    "half a turn (the landpad pipeline's setting; EllipseParams::completion_loose_band)");
+                    "half a turn in the first pass too, not only in the second "
+                    "(EllipseParams::completion_loose_band)");
       cmd->add_flag("--stats", opt->stats, "Per-step timings and counts on stderr");
       cmd->add_flag("--debug", opt->debug, "Overlay also shows edges and arcs (with --overlay)");
       cmd->callback([run, opt] { *run = [opt] { return run_ellipses(*opt); }; });

@@ -27,7 +27,7 @@ struct EvalEllipsesOptions {
   int repeat = 5;
   double max_residual = EllipseParams{}.max_residual;  // the paper's rho (0.075)
   bool paper_validation = false;  // without the two photograph checks (detector.h)
-  bool loose_completion = false;  // with the landpad pipeline's loose completion round
+  bool loose_completion = false;  // the loose completion round in the first pass too
   int synthetic = 0;              // > 0: this many synthetic occlusion scenes instead of photos
   unsigned seed = 1000;           // first synthetic scene
   std::string overlay_dir;
@@ -394,7 +394,8 @@ const CommandRegistrar kRegistrar{
           "checks, as in the landpad pipeline)");
       cmd->add_flag("--loose-completion", opt->loose_completion,
                     "Our detector with the wider completion band for chains turning less than half "
-                    "a turn (the landpad pipeline's setting; EllipseParams::completion_loose_band)");
+                    "a turn in the first pass too, not only in the second "
+                    "(EllipseParams::completion_loose_band)");
       cmd->add_option("--repeat", opt->repeat,
                       "Timed runs per image and detector (the median counts)")
           ->capture_default_str();

@@ -76,7 +76,8 @@ struct EllipseParams {
   ///   47), false 71 -> 71;
   /// - but on the held-out skimage pictures it found none more and passed 3 more false ones,
   ///   round shapes that are no ellipse outline (a helmet, a head); opencv-doc unchanged;
-  /// - and in the landpad pipeline it adds ~0.05 ms per frame (more candidates to match).
+  /// - and in the landpad pipeline's first pass it found 2 more pads in 4500 frames for about
+  ///   0.06 ms more per frame on `alight bench detect` (more candidates to match).
   /// The second pass has its own band (refine_completion_loose_band).
   double completion_loose_band = 0.0;
   double completion_loose_min_chain_px = 30.0;  ///< [px]
@@ -147,8 +148,9 @@ struct EllipseStats {
 /// max_gradient_deviation 1, which also turns off the partial-outline rule).
 EllipseParams paper_validation(EllipseParams p);
 
-/// p with the loose completion round on (completion_loose_band 4: the landpad pipeline's setting,
-/// `--loose-completion` of `alight ellipses` and `alight eval ellipses`).
+/// p with the loose completion round on in the first pass as well (completion_loose_band 4, the
+/// second pass's default band; `--loose-completion` of `alight ellipses` and `alight eval
+/// ellipses`).
 EllipseParams loose_completion(EllipseParams p);
 
 /// The parameters of step 7's second pass on a region upsampled k times, from the first pass's.
@@ -220,6 +222,7 @@ class EllipseDetector {
                std::span<const int> verts, std::span<const float> seg_len,
                std::span<const float> turn, int first, int last, bool closed);
   int arc_polarity(std::span<const cv::Point> raw, int i0, int i1) const;
+  /// Arcs of `polarity` lying within band x 1.5 inlier_px of e join group_.
   void complete_group(const Ellipse& e, int polarity, double band = 1.0);
   void group_and_fit(std::vector<Ellipse>& found, EllipseStats& st);
   void propose(const Ellipse& e);
