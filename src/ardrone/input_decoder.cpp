@@ -94,7 +94,8 @@ std::vector<VideoFrame> InputDecoder::on_video_frame(const PaveHeader& header,
   if (auto g = navdata_clock_.to_ground(ts_ns);
       g && *g <= t_arrival_ns && t_arrival_ns - *g <= kNsPerSecond) {
     t_capture = *g;  // the PaVE timestamp and the navdata time share the drone's clock
-    t_latest_capture = std::min(*navdata_clock_.latest_ground(ts_ns), t_arrival_ns);
+    // The stamp is whole milliseconds: the picture was taken up to 1 ms after it says.
+    t_latest_capture = std::min(*navdata_clock_.latest_ground(ts_ns + kNsPerMs - 1), t_arrival_ns);
   }
   stats_.video_delay_ms = ns_to_ms(t_arrival_ns - t_capture);
 

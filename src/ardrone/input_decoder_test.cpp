@@ -15,6 +15,7 @@ constexpr TimeNs kNavdataLinkNs = 2 * kNsPerMs;
 
 class Link {
  public:
+  explicit Link(TimeNs navdata_link_ns = kNavdataLinkNs) : navdata_link_ns_(navdata_link_ns) {}
   /// One navdata packet captured at t_capture_ns (ground clock); ack sets state bit 6.
   void navdata(TimeNs t_capture_ns, bool ack) {
     NavdataPacket p;
@@ -22,7 +23,7 @@ class Link {
     p.state = ack ? state_bits::kCommandAck : 0u;
     p.demo = NavdataDemo{};
     p.time_raw = navdata_time_raw(ns_to_s(t_capture_ns + kDroneClockOffsetNs));
-    ASSERT_TRUE(decoder.on_navdata(encode_navdata(p), t_capture_ns + kNavdataLinkNs));
+    ASSERT_TRUE(decoder.on_navdata(encode_navdata(p), t_capture_ns + navdata_link_ns_));
   }
   /// One decoded picture captured at t_capture_ns, arriving at t_arrival_ns.
   std::vector<VideoFrame> frame(TimeNs t_capture_ns, TimeNs t_arrival_ns, bool idr) {
@@ -40,6 +41,7 @@ class Link {
   InputDecoder decoder;
 
  private:
+  TimeNs navdata_link_ns_;
   AtEncoder encoder_;
   std::uint32_t sequence_ = 1;
   std::uint32_t frame_number_ = 0;
@@ -103,6 +105,22 @@ TEST(InputDecoder, AnEarlyClockEstimateDoesNotMislabelANewPicture) {
   auto first = link.frame(ms(110), ms(112), true);
   ASSERT_EQ(first.size(), 1u);
   EXPECT_EQ(first[0].camera, CameraId::kBottom);
+}
+
+// GIVEN a fast navdata link (50 us: the clock offset's upper bound is that tight) WHEN a picture
+// taken 0.3 ms after the switch's CONFIG went out carries the PaVE stamp of the whole millisecond
+// before it THEN it is dropped, not labelled as the front camera; a picture of the millisecond
+// before keeps the front label. (A loopback CI run of ArdroneDriver.FliesAFakeDroneOverLoopback
+// labelled a bottom picture front this way.)
+TEST(InputDecoder, APictureStampedInTheMillisecondOfTheSwitchIsNotTheOldCamera) {
+  Link link(ms(0.05));
+  for (int i = 0; i <= 20; ++i) link.navdata(ms(5.0 * i), false);
+  link.send_switch(CameraId::kBottom, ms(100.3));
+  auto before = link.frame(ms(99.2), ms(99.4), false);  // stamped 99 ms
+  ASSERT_EQ(before.size(), 1u);
+  EXPECT_EQ(before[0].camera, CameraId::kFront);
+  EXPECT_TRUE(link.frame(ms(100.6), ms(100.8), true).empty());  // stamped 100 ms
+  EXPECT_EQ(link.decoder.stats().frames_dropped, 1u);
 }
 
 // GIVEN a switch whose ack never arrives WHEN the give-up time has passed THEN the next IDR
