@@ -10,6 +10,7 @@
 #include <climits>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <numeric>
 #include <opencv2/imgproc.hpp>
 
@@ -476,10 +477,9 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
   auto fit_ok = [&](const std::optional<Ellipse>& e) {
     return e && e->residual < p.max_residual && e->residual * std::sqrt(e->a * e->b) < p.max_rms_px;
   };
-  // The new arc itself must lie on the group's ellipse (not only the average of all points).
-  auto arc_fits = [&](const Ellipse& e, const Arc& a) {
-    const int n = a.end - a.begin;
-    const int step = std::max(1, n / 24);
+  // RMS Sampson distance of (about 24 of) an arc's points to e [px]; infinite for an empty arc.
+  auto arc_rms = [&](const Ellipse& e, const Arc& a) {
+    const int step = std::max(1, (a.end - a.begin) / 24);
     double sum = 0;
     int cnt = 0;
     const SampsonDistance dist(e);
@@ -487,8 +487,10 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
       const double d = dist(arc_pts_[i].x, arc_pts_[i].y);
       sum += d * d;
     }
-    return cnt > 0 && std::sqrt(sum / cnt) <= p.max_rms_px;
+    return cnt > 0 ? std::sqrt(sum / cnt) : std::numeric_limits<double>::infinity();
   };
+  // The new arc itself must lie on the group's ellipse (not only the average of all points).
+  auto arc_fits = [&](const Ellipse& e, const Arc& a) { return arc_rms(e, a) <= p.max_rms_px; };
   // Link from arc i's end to arc j's start: the cost, or < 0 if not linkable.
   const arc_link::Limits limits{gap_max, turn_max, back_max, float(p.group_end_uncertainty_px)};
   auto link_cost = [&](const Arc& ai, const Arc& aj) -> float {
@@ -505,23 +507,14 @@ void EllipseDetector::group_and_fit(std::vector<Ellipse>& found, EllipseStats& s
     for (int g : group_) length += arcs_[g].length;
     return length;
   };
-  thread_local std::vector<std::pair<double, int>> loose;  // (mean squared distance to hyp, arc)
+  thread_local std::vector<std::pair<double, int>> loose;  // (RMS distance to hyp, arc)
   auto loose_complete = [&](const Ellipse& hyp, int polarity) {
     const size_t before = group_.size();
     complete_group(hyp, polarity, p.completion_loose_band);
     loose.clear();
-    const SampsonDistance dist(hyp);
     for (size_t g = before; g < group_.size(); ++g) {
       const Arc& a = arcs_[group_[g]];
-      if (a.length < p.completion_loose_min_arc_px) continue;
-      const int step = std::max(1, (a.end - a.begin) / 24);
-      double sum = 0;
-      int cnt = 0;
-      for (int i = a.begin; i < a.end; i += step, ++cnt) {
-        const double d = dist(arc_pts_[i].x, arc_pts_[i].y);
-        sum += d * d;
-      }
-      loose.emplace_back(sum / std::max(1, cnt), group_[g]);
+      if (a.length >= p.completion_loose_min_arc_px) loose.emplace_back(arc_rms(hyp, a), group_[g]);
     }
     group_.resize(before);
     std::sort(loose.begin(), loose.end());
@@ -713,9 +706,6 @@ void EllipseDetector::propose(const Ellipse& e) {
   proposals_.push_back(pr);
 }
 
-// The lengths that the paper and the defaults give in pixels of the detector's input apply to the
-// upsampled pixels (the ellipses still come out in output coordinates through the region's point
-// map, so lengths compared with output coordinates are divided by k).
 EllipseParams paper_validation(EllipseParams p) {
   p.min_normal_coverage = 0;
   p.max_gradient_deviation = 1;  // off, and with it the partial-outline rule
@@ -727,6 +717,9 @@ EllipseParams loose_completion(EllipseParams p) {
   return p;
 }
 
+// The lengths that the paper and the defaults give in pixels of the detector's input apply to the
+// upsampled pixels (the ellipses still come out in output coordinates through the region's point
+// map, so lengths compared with output coordinates are divided by k).
 EllipseParams second_pass_params(const EllipseParams& p, int k) {
   EllipseParams f = p;
   const double s = 1.0 / k;
