@@ -60,9 +60,12 @@ int run_eval_land(const EvalLandArgs& a) {
                    run.result.last_sighting_estimate_error_m, run.result.blind_distance_m, run.result.duration_s,
                    run.result.abort_reason.c_str());
       if (!a.no_slam)
-        std::fprintf(stderr, "    SLAM: %d maps, %d landpad observations, %d landpad pairs\n",
+        std::fprintf(stderr,
+                     "    SLAM: %d maps, %d landpad observations, %d landpad pairs; scale at the end of the approach "
+                     "%+.1f %% off the truth as fused (its own estimate %+.1f %%)\n",
                      run.result.outcome.slam_stats.initialisations, run.result.outcome.slam_stats.landpad_observations,
-                     run.result.outcome.slam_stats.landpad_pairs);
+                     run.result.outcome.slam_stats.landpad_pairs, 100 * run.result.approach_slam_scale_error,
+                     100 * run.result.approach_slam_own_scale_error);
       if (run.navdata_only)
         std::fprintf(stderr, "    without SLAM: %s error %.3f m approach %.3f m (navigation %.3f m; %.3f m, %.2f m blind) %s\n",
                      run.navdata_only->on_pad ? "on pad" : "NOT on pad", run.navdata_only->final_error_m,
@@ -104,6 +107,11 @@ int run_eval_land(const EvalLandArgs& a) {
                         {"slam_fused_share", round_to(s.slam_fused_share, 4)},
                         {"slam_lost_share", round_to(s.slam_lost_share, 4)},
                         {"slam_max_ms", round_to(s.slam_max_ms, 2)},
+                        {"slam_scale_error_mean_abs", s.slam_scale_flights > 0 ? nlohmann::json(round_to(s.slam_scale_error_mean_abs, 4))
+                                                                               : nlohmann::json(nullptr)},
+                        {"slam_own_scale_error_mean_abs",
+                         s.slam_scale_flights > 0 ? nlohmann::json(round_to(s.slam_own_scale_error_mean_abs, 4))
+                                                  : nlohmann::json(nullptr)},
                         {"time_to_land_mean_s", round_to(s.time_to_land_mean_s, 2)},
                         {"aborts", aborts},
                         {"off_pad_unreported", s.off_pad_unreported},
@@ -142,6 +150,11 @@ int run_eval_land(const EvalLandArgs& a) {
     if (!a.no_slam)
       fmt::print("  SLAM                   {:.1f} % of forward frames fused, {:.1f} % lost, slowest frame {:.1f} ms\n",
                  100 * s.slam_fused_share, 100 * s.slam_lost_share, s.slam_max_ms);
+    if (s.slam_scale_flights > 0)
+      fmt::print("  SLAM scale             {:.1f} % off the truth as fused at the end of the approach (mean |error|, "
+                 "{} flights; the SLAM's own estimate {:.1f} %): blind, the navigation error grows by this much "
+                 "of the distance\n",
+                 100 * s.slam_scale_error_mean_abs, s.slam_scale_flights, 100 * s.slam_own_scale_error_mean_abs);
     fmt::print("  time to land           mean {:.1f} s\n", s.time_to_land_mean_s);
     fmt::print("  control loop           slowest cycle {:.1f} ms wall-clock ({:.1f} ms of CPU), {} cycles over 30 ms\n",
                s.max_cycle_ms, s.max_cycle_cpu_ms, s.cycles_over_deadline);

@@ -55,7 +55,14 @@ void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
   if (so.quality == slam::TrackingQuality::kLost) ++out.slam_lost;
   const bool tracking = so.quality == slam::TrackingQuality::kGood || so.quality == slam::TrackingQuality::kWeak;
   slam_tracking_ = tracking;
-  if (!tracking) return;  // lost: the filter runs on navdata alone
+  if (!tracking) {
+    slam_last_ = {};
+    return;  // lost: the filter runs on navdata alone
+  }
+  slam_last_.t_capture_ns = so.t_capture_ns;
+  slam_last_.map_id = so.map_id;
+  slam_last_.c_map = so.T_map_cam.translation();
+  slam_last_.slam_m_per_unit = so.scale_m_per_unit;
   if (params_.slam_as_displacement) {
     if (!so.displacement_anchor) return;  // between two anchors: nothing to fuse
     // The displacement since the previous output; the filter checks that it holds that output's
@@ -254,6 +261,11 @@ RunOutcome MissionRunner::run() {
       rec.command = mo.command;
       rec.cycle_ms = cycle_ms;
       rec.sightings = static_cast<int>(sightings.size());
+      rec.slam = slam_last_;
+      if (rec.slam.t_capture_ns >= 0)
+        rec.slam.fused_m_per_unit = params_.slam_as_displacement
+                                        ? slam_ref_scale_ / (1.0 + rec.estimate_now.visual_scale_error)
+                                        : rec.slam.slam_m_per_unit;
       on_cycle(rec);
     }
     if (mo.done || ns_to_s(now - out.t_start_ns) > params_.max_duration_s) break;

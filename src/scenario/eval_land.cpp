@@ -151,6 +151,7 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   double time_sum = 0;
   int success = 0, success_navdata_only = 0;
   long slam_frames = 0, slam_fused = 0, slam_lost = 0;
+  std::vector<double> slam_scale, slam_own_scale;
   for (const auto& r : sum.per_run) {
     const auto& res = r.result;
     if (r.navdata_only) {
@@ -161,6 +162,10 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
       add_sighting(*r.navdata_only, last_sighting_navdata_only, blind_navdata_only);
     }
     add_sighting(r.result, last_sighting, blind);
+    if (std::isfinite(res.approach_slam_scale_error)) {
+      slam_scale.push_back(std::abs(res.approach_slam_scale_error));
+      slam_own_scale.push_back(std::abs(res.approach_slam_own_scale_error));
+    }
     slam_frames += res.outcome.slam_frames;
     slam_fused += res.outcome.slam_fused;
     slam_lost += res.outcome.slam_lost;
@@ -198,6 +203,11 @@ EvalLandSummary eval_land(const SimLandingConfig& base, const EvalLandParams& p,
   sum.approach_estimate_error_mean_m = mean(approach_estimate);
   sum.last_sighting_error_mean_m = mean(last_sighting);
   sum.blind_distance_mean_m = mean(blind);
+  sum.slam_scale_flights = static_cast<int>(slam_scale.size());
+  if (!slam_scale.empty()) {
+    sum.slam_scale_error_mean_abs = mean(slam_scale);
+    sum.slam_own_scale_error_mean_abs = mean(slam_own_scale);
+  }
   if (baseline) {
     sum.approach_error_navdata_only_mean_m = mean(approach_navdata_only);
     sum.approach_estimate_error_navdata_only_mean_m = mean(approach_estimate_navdata_only);

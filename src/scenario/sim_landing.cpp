@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 
@@ -75,9 +76,55 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
     return (est_rel - true_rel).head<2>().norm();
   };
   Eigen::Vector2d last_sighting_p_world_m = Eigen::Vector2d::Zero();
+  // For the scale diagnostics: the true forward-camera centre of every cycle (world, m) and the
+  // SLAM's tracked outputs (capture time, map, camera centre in map units), of the approach.
+  std::vector<std::pair<TimeNs, Eigen::Vector3d>> true_cam;
+  std::vector<CycleRecord::SlamScale> slam_track;
+  auto true_cam_at = [&](TimeNs t) {  // linear interpolation (clamped) in the cycle history
+    auto it = std::lower_bound(true_cam.begin(), true_cam.end(), t,
+                               [](const auto& e, TimeNs v) { return e.first < v; });
+    if (it == true_cam.begin()) return it->second;
+    if (it == true_cam.end()) return true_cam.back().second;
+    const auto& [t1, c1] = *it;
+    const auto& [t0, c0] = *(it - 1);
+    const double w = t1 > t0 ? static_cast<double>(t - t0) / static_cast<double>(t1 - t0) : 1.0;
+    return Eigen::Vector3d(c0 + w * (c1 - c0));
+  };
+  double last_fused_m_per_unit = 0.0;  // of the newest approach cycle with a tracked SLAM output
+  auto scale_errors = [&]() {
+    if (slam_track.empty() || true_cam.empty()) return;
+    // The newest output, and the newest one before it (same map, within kScaleMaxSpanS) from
+    // which the forward camera truly moved kScaleMoveM.
+    const CycleRecord::SlamScale& s1 = slam_track.back();
+    const Eigen::Vector3d c1_true = true_cam_at(s1.t_capture_ns);
+    const TimeNs t_oldest = s1.t_capture_ns - s_to_ns(SimLandingResult::kScaleMaxSpanS);
+    const CycleRecord::SlamScale* s0 = nullptr;
+    double d_true = 0.0;
+    for (auto it = slam_track.rbegin(); it != slam_track.rend() && it->map_id == s1.map_id; ++it) {
+      if (it->t_capture_ns < t_oldest) break;
+      d_true = (c1_true - true_cam_at(it->t_capture_ns)).norm();
+      if (d_true >= SimLandingResult::kScaleMoveM) {
+        s0 = &*it;
+        break;
+      }
+    }
+    if (!s0) return;
+    const double d_map = (s1.c_map - s0->c_map).norm();
+    if (!(d_map > 0)) return;
+    const double true_scale = d_true / d_map;
+    result.approach_slam_scale_error = last_fused_m_per_unit / true_scale - 1.0;
+    result.approach_slam_own_scale_error = s1.slam_m_per_unit / true_scale - 1.0;
+  };
   runner.on_cycle = [&](const CycleRecord& rec) {
     const bool approaching = rec.state == MissionState::kTurnToPad || rec.state == MissionState::kInitMap ||
                              rec.state == MissionState::kApproach;
+    if (approaching) {
+      true_cam.emplace_back(rec.t_ns, sim.T_world_cam(CameraId::kFront).translation());
+      if (rec.slam.t_capture_ns >= 0 &&
+          (slam_track.empty() || slam_track.back().t_capture_ns != rec.slam.t_capture_ns))
+        slam_track.push_back(rec.slam);
+      if (rec.slam.t_capture_ns >= 0) last_fused_m_per_unit = rec.slam.fused_m_per_unit;
+    }
     if (approaching && rec.sightings > 0) {
       result.last_sighting_estimate_error_m = navigation_error(rec);
       last_sighting_p_world_m = sim.truth().p_world_m.head<2>();
@@ -85,6 +132,7 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
     if (rec.state == MissionState::kSwitchToBottom && result.approach_estimate_error_m < 0) {
       // The first cycle after the approach ended.
       result.approach_estimate_error_m = navigation_error(rec);
+      scale_errors();  // the SLAM's track as the approach left it (the switch may have ended it)
       if (result.last_sighting_estimate_error_m >= 0)
         result.blind_distance_m = (sim.truth().p_world_m.head<2>() - last_sighting_p_world_m).norm();
     }

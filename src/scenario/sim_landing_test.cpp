@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace alight {
 namespace {
 
@@ -41,6 +43,11 @@ TEST(SimLanding, PaperSetupLandsOnThePad) {
   EXPECT_LT(r.last_sighting_estimate_error_m, 0.05);
   EXPECT_GT(r.blind_distance_m, 0.2);
   EXPECT_LT(r.blind_distance_m, 1.2);
+  // The SLAM tracked the approach: its scale as fused, and its own estimate, are measured against
+  // the truth's over the approach's last 0.3 m (a wrong map-to-truth pairing shows as tens of %).
+  ASSERT_TRUE(std::isfinite(r.approach_slam_scale_error));
+  EXPECT_LT(std::abs(r.approach_slam_scale_error), 0.08);
+  EXPECT_LT(std::abs(r.approach_slam_own_scale_error), 0.15);  // (seed 2: -8 %; the fused one -3 %)
   // (The 30 ms deadline is wall-clock: measured by `alight eval land`, not asserted here.)
   EXPECT_GT(r.outcome.cycles, 100);
 }

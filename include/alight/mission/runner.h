@@ -50,6 +50,17 @@ struct CycleRecord {
   DroneCommand command;
   double cycle_ms = 0.0;  ///< wall-clock time from inputs to command (perception excluded)
   int sightings = 0;
+  /// The SLAM's newest tracked output, for the scale diagnostics of the evaluation (t_capture_ns
+  /// < 0: none since the start or the last loss).
+  struct SlamScale {
+    TimeNs t_capture_ns = -1;
+    int map_id = 0;
+    Eigen::Vector3d c_map = Eigen::Vector3d::Zero();  ///< the forward camera's centre in the map, map units
+    double slam_m_per_unit = 0.0;   ///< the SLAM's own scale estimate (SlamOutput::scale_m_per_unit)
+    /// The scale the estimator applies to the SLAM's displacements now: the runner's reference
+    /// scale of the map over (1 + kVisualScale); the SLAM's own one when positions are fused.
+    double fused_m_per_unit = 0.0;
+  } slam;
 };
 
 /// A processed frame, for key-frame pictures.
@@ -132,6 +143,7 @@ class MissionRunner {
   int slam_map_id_ = 0;  ///< map of the last fused SLAM output (a new map restarts its scale error)
   double slam_ref_scale_ = 1.0;  ///< metres per map unit the displacements of that map are fused through
   int slam_ref_landpad_pairs_ = 0;  ///< landpad pairs in the SLAM scale slam_ref_scale_ was taken from
+  CycleRecord::SlamScale slam_last_;  ///< the newest tracked SLAM output (CycleRecord::slam)
   bool slam_tracking_ = false;   ///< the last SLAM output was tracking (good or weak) in a map
 
   Drone& drone_;

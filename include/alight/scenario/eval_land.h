@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,6 +58,12 @@ struct EvalLandSummary {
   /// distance flown blind after it (SimLandingResult::last_sighting_estimate_error_m, blind_distance_m).
   double last_sighting_error_mean_m = 0, last_sighting_error_navdata_only_mean_m = -1;
   double blind_distance_mean_m = 0, blind_distance_navdata_only_mean_m = -1;
+  /// The SLAM's scale error at the end of the approach (SimLandingResult::approach_slam_scale_error,
+  /// ..._own_...): mean of the absolute relative errors over the flights that have one, and how
+  /// many do (0: the means are NaN).
+  double slam_scale_error_mean_abs = std::numeric_limits<double>::quiet_NaN();
+  double slam_own_scale_error_mean_abs = std::numeric_limits<double>::quiet_NaN();
+  int slam_scale_flights = 0;
   double success_rate_navdata_only = -1;
   double time_to_land_mean_s = 0;
   /// SLAM over all flights (with it on): share of forward frames fused, lost, slowest frame.

@@ -6,6 +6,7 @@
 // camera to the pad's centre once the drone is on the ground.
 
 #include <functional>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -50,6 +51,16 @@ struct SimLandingResult {
   double last_sighting_estimate_error_m = -1;
   /// How far the drone flew (horizontally, true positions) from that cycle to the end of the approach, m.
   double blind_distance_m = -1;
+  /// The SLAM's scale at the end of the approach against the truth's, over the last kScaleMoveM
+  /// the forward camera truly moved while the SLAM tracked it in one map (within kScaleMaxSpanS):
+  /// the scale the estimator applied to the SLAM's displacements (CycleRecord::SlamScale::
+  /// fused_m_per_unit) and the SLAM's own estimate, as relative errors (estimate / true - 1).
+  /// NaN: no SLAM, or too little motion. Blind, the navigation error grows by about this times
+  /// the distance flown.
+  double approach_slam_scale_error = std::numeric_limits<double>::quiet_NaN();
+  double approach_slam_own_scale_error = std::numeric_limits<double>::quiet_NaN();
+  static constexpr double kScaleMoveM = 0.3;
+  static constexpr double kScaleMaxSpanS = 4.0;
   double final_error_m = -1;     ///< the same at the end of the run, whatever happened
   double duration_s = 0;
   bool touched_down_off_pad = false;  ///< on the ground but not on the pad
