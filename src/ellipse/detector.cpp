@@ -91,6 +91,7 @@ std::string EllipseParams::validate() const {
   if (refine_upsample < 0 || refine_upsample > 4) return "refine_upsample must be in [0, 4]";
   if (!(refine_max_b_px >= 0)) return "refine_max_b_px must be >= 0";
   if (refine_max_regions < 0) return "refine_max_regions must be >= 0";
+  if (!(refine_dark_loop_min_contrast >= 0)) return "refine_dark_loop_min_contrast must be >= 0";
   if (!(nms_relative >= 0)) return "nms_relative must be >= 0";
   return {};
 }
@@ -757,6 +758,22 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 
 }  // namespace
 
+namespace {
+// The boundaries of src's dark thin structures (EllipseParams::refine_dark_loop_min_contrast): the
+// blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
+// Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
+// boundary pixel). bh and mask are scratch.
+void dark_loop_boundaries(const cv::Mat& src, int kw, int kh, double min_contrast, cv::Mat& bh,
+                          cv::Mat& mask, std::vector<std::vector<cv::Point>>& out) {
+  cv::morphologyEx(src, bh, cv::MORPH_BLACKHAT,
+                   cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kw, kh)));
+  const double otsu = cv::threshold(bh, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  if (otsu < min_contrast) cv::threshold(bh, mask, min_contrast, 255, cv::THRESH_BINARY);
+  out.clear();
+  cv::findContours(mask, out, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+}
+}  // namespace
+
 void upsample_region(const cv::Mat& src, const cv::Rect& r, int k, const cv::Mat* point_map,
                      cv::Mat& up, cv::Mat& up_map) {
   cv::resize(src(r), up, cv::Size(r.width * k, r.height * k), 0, 0, cv::INTER_LINEAR);
@@ -886,14 +903,8 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     thread_local std::vector<cv::Point2f> sub, all_pts;
     // One ElliFit on (a subsample of) the given contours' points; a small, roughly elliptical fit
     // not already detected proposes the box.
-    auto try_fit = [&](std::span<const int> members, const cv::Rect& box, double max_res,
-                       bool whole) {
-      all_pts.clear();
-      for (int c : members) {
-        const Contour& ct = contours_[c];
-        all_pts.insert(all_pts.end(), pts_.begin() + ct.begin, pts_.begin() + ct.end);
-      }
-      const std::span<const cv::Point2f> all(all_pts);
+    auto propose = [&](std::span<const cv::Point2f> all, const cv::Rect& box, double max_res,
+                       bool whole, double min_coverage) {
       const int n = int(all.size());
       sub.clear();
       const int stride = std::max(1, (n + kMaxPts - 1) / kMaxPts);
@@ -910,12 +921,42 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       int support = 0;
       e->coverage = ellipse_coverage(*e, all, p.inlier_px, &support);
       e->support = support;
-      if (e->coverage < 0.3) return;
+      if (e->coverage < min_coverage) return;
       proposals_.push_back({*e, box, whole});
+    };
+    auto try_fit = [&](std::span<const int> members, const cv::Rect& box, double max_res,
+                       bool whole) {
+      all_pts.clear();
+      for (int c : members) {
+        const Contour& ct = contours_[c];
+        all_pts.insert(all_pts.end(), pts_.begin() + ct.begin, pts_.begin() + ct.end);
+      }
+      propose(all_pts, box, max_res, whole, 0.3);
     };
     for (const Cand& cd : cands)
       try_fit(std::span<const int>(&cd.contour, 1), cd.box, 3 * p.max_residual, false);
     for (const Cluster& cl : clusters) try_fit(cl.members, cl.box, 1.0, true);
+    // Dark loops of the whole input (refine_dark_loop_min_contrast), in a cascade's second pass
+    // only (its cost): a thin ring's black-hat stays one connected loop where blur has broken
+    // its edges.
+    if (p.refine_dark_loop_min_contrast > 0 && blob_regions_ > 0) {
+      // The box: wider than the ring's band at the ends of a grazing view's major axis (0.16 a,
+      // a up to ~6 b, b below refine_max_b_px), 3 px high (the band across the minor axis).
+      thread_local std::vector<std::vector<cv::Point>> blobs;
+      dark_loop_boundaries(src, int(std::ceil(0.16 * 6.0 * max_b)) | 1, 3, p.refine_dark_loop_min_contrast,
+                           dark_bh_, dark_mask_, blobs);
+      for (const auto& c : blobs) {
+        if (c.size() < 16) continue;
+        const cv::Rect box = cv::boundingRect(c);
+        const int lo = std::min(box.width, box.height), hi = std::max(box.width, box.height);
+        if (lo < min_side || lo > max_small_side || hi > max_large_side) continue;
+        all_pts.clear();
+        for (const cv::Point& q : c)
+          all_pts.push_back(point_map ? point_map->at<cv::Point2f>(q.y, q.x) : cv::Point2f(float(q.x), float(q.y)));
+        // The loop holds the whole ellipse (both boundaries of the ring's band, or one).
+        propose(all_pts, box, 3 * p.max_residual, true, 0.5);
+      }
+    }
   }
   if (proposals_.empty() && blob_regions_ == 0) return;
   if (!fine_) fine_ = std::make_unique<EllipseDetector>(second_pass_params(params_, k));
@@ -960,6 +1001,39 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     ++st.refine_regions;
     st.refine_found += int(more.size());
     found.insert(found.end(), more.begin(), more.end());
+    if (params_.refine_dark_loop_min_contrast > 0) dark_loops(found, st);
+  }
+}
+
+// Step 7, dark loops of an upsampled region: each boundary that ElliFit fits as a small ellipse
+// passing the first pass's validation (rho, coverage) is a detection of the region.
+void EllipseDetector::dark_loops(std::vector<Ellipse>& found, EllipseStats& st) {
+  const int k = params_.refine_upsample;
+  const cv::Mat& up = roi_up_;
+  if (up.cols < 8 || up.rows < 8) return;
+  // The box as for the whole input's loops, in upsampled pixels (a little wider, 2k + 1 high).
+  thread_local std::vector<std::vector<cv::Point>> blobs;
+  dark_loop_boundaries(up, (int(std::ceil(0.16 * 6.0 * params_.refine_max_b_px * k)) | 1) + 2, (2 * k + 1) | 1,
+                       params_.refine_dark_loop_min_contrast, dark_bh_, dark_mask_, blobs);
+  thread_local std::vector<cv::Point2f> pts, sub;
+  const double max_b = params_.refine_max_b_px;
+  for (const auto& c : blobs) {
+    if (int(c.size()) < 8 * k) continue;
+    pts.clear();
+    for (const cv::Point& q : c) pts.push_back(roi_map_.at<cv::Point2f>(q.y, q.x));
+    sub.clear();
+    const int stride = std::max(1, int(pts.size()) / 64);
+    for (int i = 0; i < int(pts.size()); i += stride) sub.push_back(pts[i]);
+    auto e = ellifit(sub);
+    if (!e || !(e->b >= 3.0 && e->b < max_b) || !(e->a <= params_.max_axis_ratio * e->b) ||
+        !(e->residual < params_.max_residual))
+      continue;
+    int support = 0;
+    e->coverage = ellipse_coverage(*e, pts, params_.inlier_px, &support);
+    e->support = support;
+    if (e->coverage < params_.min_coverage) continue;
+    ++st.refine_found;
+    found.push_back(*e);
   }
 }
 

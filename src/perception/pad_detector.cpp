@@ -111,7 +111,11 @@ std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& 
   return out;
 }
 
-EllipseParams pad_ellipse_params() { return paper_validation(EllipseParams{}); }
+EllipseParams pad_ellipse_params() {
+  EllipseParams p = paper_validation(EllipseParams{});
+  p.refine_dark_loop_min_contrast = 12.0;  // the pad's ring: thin, dark, often motion-blurred
+  return p;
+}
 
 std::string PadDetectorParams::validate() const {
   if (!(pad_radius_m > 0)) return "pad radius must be positive";

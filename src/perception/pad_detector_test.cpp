@@ -9,6 +9,7 @@
 
 #include "../landpad/render_test_util.h"
 #include "alight/perception/eval.h"
+#include "alight/render/scene.h"
 
 namespace alight {
 namespace {
@@ -99,6 +100,45 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
   const int with = small_pad_hits(PadDetectorParams{}, &missed);
   EXPECT_GE(with, 11) << "of 15; missed:" << missed;
   EXPECT_GE(with, without) << "the second pass lost pads";
+}
+
+// The eval's small pads (5 <= b < 8 px, view <= 80 deg) on the first 400 frames of `alight eval
+// detect --seed 3`, where most misses are blurred by 3-5 px: a ring ~1 px thick blurred so leaves
+// Canny two faint, broken edges, but its black-hat is still one dark loop
+// (EllipseParams::refine_dark_loop_min_contrast). Measured: 31 of 41 with the dark loops, 29
+// without, no false frame either way (on all 1500 frames of the seed: 143 against 128 of 189).
+TEST(PadDetectorSmall, FindsMotionBlurredSmallPadsByTheirDarkLoops) {
+  auto scene = render::load_scene(render::default_scene_path("cluttered"));
+  ASSERT_TRUE(scene.ok()) << scene.error();
+  const auto front = load_camera_info(default_calibration_path(CameraId::kFront));
+  const auto bottom = load_camera_info(default_calibration_path(CameraId::kBottom));
+  ASSERT_TRUE(front.ok() && bottom.ok());
+  eval::SweepConfig cfg;
+  cfg.frames = 400;
+  cfg.seed = 3;
+  std::string error;
+  const auto world = eval::make_world(std::move(*scene), *front, *bottom, cfg.params, &error);
+  ASSERT_TRUE(world) << error;
+  auto small_hits = [&](double min_contrast, int* false_frames, int* small) {
+    cfg.detector.ellipse.refine_dark_loop_min_contrast = min_contrast;
+    const std::vector<eval::FrameResult> frames = eval::run_sweep(*world, cfg);
+    int hits = 0;
+    *false_frames = *small = 0;
+    for (const auto& f : frames) {
+      *false_frames += f.false_positives > 0;
+      if (!f.pad_visible || f.minor_px < 5 || f.minor_px >= 8 || f.view_angle_deg > 80) continue;
+      ++*small;
+      hits += f.detected;
+    }
+    return hits;
+  };
+  int false_on = 0, false_off = 0, small = 0;
+  const int off = small_hits(0.0, &false_off, &small);
+  const int on = small_hits(PadDetectorParams{}.ellipse.refine_dark_loop_min_contrast, &false_on, &small);
+  std::printf("small pads found: %d of %d with the dark loops, %d without; false frames %d / %d\n", on, small,
+              off, false_on, false_off);
+  EXPECT_GE(on, off + 2);
+  EXPECT_LE(false_on, false_off);
 }
 
 // KNOWN FAILURE, disabled: issue 2's target, recall >= 0.9 in the small bin (11 of 15 today;
