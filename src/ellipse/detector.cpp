@@ -760,15 +760,20 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 
 namespace {
 // The boundaries of src's dark thin structures (EllipseParams::refine_dark_loop_min_contrast): the
-// blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
-// Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
+// blobs of its black-hat (a closing with a flat kw x kh box, minus src) above half the
+// black-hat's Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
 // boundary pixel). bh and mask are scratch.
 void dark_loop_boundaries(const cv::Mat& src, int kw, int kh, double min_contrast, cv::Mat& bh,
                           cv::Mat& mask, std::vector<std::vector<cv::Point>>& out) {
   cv::morphologyEx(src, bh, cv::MORPH_BLACKHAT,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kw, kh)));
+  // Half the Otsu level: blur thins the ring's band across its minor axis, and at Otsu's level
+  // the loop broke there (eval detect --n 1500 seeds 1 / 2 / 3, 5-8 px recall: at Otsu 83.0 /
+  // 83.2 / 75.7 %, at 0.7 of it - / 83.8 / 78.8 %, at 0.5 84.6 / 85.3 / 78.8 %, at 0.35 84.6 /
+  // 85.8 / 77.3 % with a false frame on seed 1).
+  constexpr double kOtsuFraction = 0.5;
   const double otsu = cv::threshold(bh, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  if (otsu < min_contrast) cv::threshold(bh, mask, min_contrast, 255, cv::THRESH_BINARY);
+  cv::threshold(bh, mask, std::max(min_contrast, kOtsuFraction * otsu), 255, cv::THRESH_BINARY);
   out.clear();
   cv::findContours(mask, out, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
 }

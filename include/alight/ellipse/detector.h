@@ -128,15 +128,15 @@ struct EllipseParams {
   /// false detection 0 / 2 / 0 either way; `make eval-photos` and `--synthetic 200` unchanged.
   double refine_completion_loose_band = 4.0;
   /// Step 7 also looks for thin dark closed loops: the black-hat of the image (a closing with a
-  /// flat box wider than a grazing ring's band, 0.16 a, minus the image) above its Otsu threshold
-  /// and at least this many grey levels. In a landpad cascade's second pass (detect_second_pass
+  /// flat box wider than a grazing ring's band, 0.16 a, minus the image) above half its Otsu
+  /// threshold and at least this many grey levels. In a landpad cascade's second pass (detect_second_pass
   /// with blob regions) each boundary of the input's loops that fits a small ellipse (ElliFit,
   /// rho below 3x max_residual, half its outline covered) proposes a region; in every upsampled
   /// region the region's loops are fitted as ellipses beside steps 1-6. A ring about 1 px thick blurred by
   /// 3-5 px leaves Canny two faint, broken edges, but its black-hat is still one loop.
   /// 0 = off (the bare detector); pad_ellipse_params() sets 12. `alight eval detect --n 1500`,
-  /// seeds 1 / 2 / 3: 5-8 px recall 81.4 / 79.8 / 67.7 -> 83.0 / 83.2 / 75.7 %, frames with a
-  /// false detection 0 / 2 / 0 either way; bench detect total median +0.04 ms.
+  /// seeds 1 / 2 / 3: 5-8 px recall 81.4 / 79.8 / 67.7 -> 84.6 / 85.3 / 78.8 %, frames with a
+  /// false detection 0 / 2 / 0 either way; bench detect total median +0.04-0.07 ms.
   double refine_dark_loop_min_contrast = 0.0;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
