@@ -760,20 +760,15 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
 
 namespace {
 // The boundaries of src's dark thin structures (EllipseParams::refine_dark_loop_min_contrast): the
-// blobs of its black-hat (a closing with a flat kw x kh box, minus src) above half the
-// black-hat's Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
+// blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
+// Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
 // boundary pixel). bh and mask are scratch.
 void dark_loop_boundaries(const cv::Mat& src, int kw, int kh, double min_contrast, cv::Mat& bh,
                           cv::Mat& mask, std::vector<std::vector<cv::Point>>& out) {
   cv::morphologyEx(src, bh, cv::MORPH_BLACKHAT,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kw, kh)));
-  // Half the Otsu level: blur thins the ring's band across its minor axis, and at Otsu's level
-  // the loop broke there (eval detect --n 1500 seeds 1 / 2 / 3, 5-8 px recall: at Otsu 83.0 /
-  // 83.2 / 75.7 %, at 0.7 of it - / 83.8 / 78.8 %, at 0.5 84.6 / 85.3 / 78.8 %, at 0.35 84.6 /
-  // 85.8 / 77.3 % with a false frame on seed 1).
-  constexpr double kOtsuFraction = 0.5;
   const double otsu = cv::threshold(bh, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  cv::threshold(bh, mask, std::max(min_contrast, kOtsuFraction * otsu), 255, cv::THRESH_BINARY);
+  if (otsu < min_contrast) cv::threshold(bh, mask, min_contrast, 255, cv::THRESH_BINARY);
   out.clear();
   cv::findContours(mask, out, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
 }
@@ -1006,41 +1001,9 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     ++st.refine_regions;
     st.refine_found += int(more.size());
     found.insert(found.end(), more.begin(), more.end());
-    if (params_.refine_dark_loop_min_contrast > 0) dark_loops(found, st);
   }
 }
 
-// Step 7, dark loops of an upsampled region: each boundary that ElliFit fits as a small ellipse
-// passing the first pass's validation (rho, coverage) is a detection of the region.
-void EllipseDetector::dark_loops(std::vector<Ellipse>& found, EllipseStats& st) {
-  const int k = params_.refine_upsample;
-  const cv::Mat& up = roi_up_;
-  if (up.cols < 8 || up.rows < 8) return;
-  // The box as for the whole input's loops, in upsampled pixels (a little wider, 2k + 1 high).
-  thread_local std::vector<std::vector<cv::Point>> blobs;
-  dark_loop_boundaries(up, (int(std::ceil(0.16 * 6.0 * params_.refine_max_b_px * k)) | 1) + 2, (2 * k + 1) | 1,
-                       params_.refine_dark_loop_min_contrast, dark_bh_, dark_mask_, blobs);
-  thread_local std::vector<cv::Point2f> pts, sub;
-  const double max_b = params_.refine_max_b_px;
-  for (const auto& c : blobs) {
-    if (int(c.size()) < 8 * k) continue;
-    pts.clear();
-    for (const cv::Point& q : c) pts.push_back(roi_map_.at<cv::Point2f>(q.y, q.x));
-    sub.clear();
-    const int stride = std::max(1, int(pts.size()) / 64);
-    for (int i = 0; i < int(pts.size()); i += stride) sub.push_back(pts[i]);
-    auto e = ellifit(sub);
-    if (!e || !(e->b >= 3.0 && e->b < max_b) || !(e->a <= params_.max_axis_ratio * e->b) ||
-        !(e->residual < params_.max_residual))
-      continue;
-    int support = 0;
-    e->coverage = ellipse_coverage(*e, pts, params_.inlier_px, &support);
-    e->support = support;
-    if (e->coverage < params_.min_coverage) continue;
-    ++st.refine_found;
-    found.push_back(*e);
-  }
-}
 
 // Pad-keyed proposals for step 7 (a landpad cascade's second pass): the ring of a marker seen at
 // a grazing angle (b of 5-8 px, a of 3-7 b) has, left and right of its centre, a dark band (the

@@ -127,16 +127,17 @@ struct EllipseParams {
   /// 81.4 / 79.8 / 67.7 %, b >= 8 px 99.7 / 99.6 / 98.8 -> 99.7 / 99.6 / 99.0 %, frames with a
   /// false detection 0 / 2 / 0 either way; `make eval-photos` and `--synthetic 200` unchanged.
   double refine_completion_loose_band = 4.0;
-  /// Step 7 also looks for thin dark closed loops: the black-hat of the image (a closing with a
-  /// flat box wider than a grazing ring's band, 0.16 a, minus the image) above half its Otsu
-  /// threshold and at least this many grey levels. In a landpad cascade's second pass (detect_second_pass
-  /// with blob regions) each boundary of the input's loops that fits a small ellipse (ElliFit,
-  /// rho below 3x max_residual, half its outline covered) proposes a region; in every upsampled
-  /// region the region's loops are fitted as ellipses beside steps 1-6. A ring about 1 px thick blurred by
-  /// 3-5 px leaves Canny two faint, broken edges, but its black-hat is still one loop.
-  /// 0 = off (the bare detector); pad_ellipse_params() sets 12. `alight eval detect --n 1500`,
-  /// seeds 1 / 2 / 3: 5-8 px recall 81.4 / 79.8 / 67.7 -> 84.6 / 85.3 / 78.8 %, frames with a
-  /// false detection 0 / 2 / 0 either way; bench detect total median +0.04-0.07 ms.
+  /// In a landpad cascade's second pass (detect_second_pass with blob regions), step 7 also
+  /// proposes the regions of thin dark closed loops: the black-hat of the input (a closing with a
+  /// flat box wider than a grazing ring's band, 0.16 a, minus the input) above its Otsu
+  /// threshold and at least this many grey levels (half the Otsu level gave the same figures); each boundary of its blobs that fits a small
+  /// ellipse (ElliFit, rho below 3x max_residual, half its outline covered) proposes its region,
+  /// where steps 1-6 run again upsampled. A ring about 1 px thick blurred by 3-5 px leaves Canny
+  /// faint, broken edges that no contour proposal reaches, but its black-hat is still one loop.
+  /// The loops' own fits are proposals only: as detections they found 3-4 % more small pads,
+  /// but a blurred band's boundary is not the ring's edge (5-8 px distance error median 1.8 %
+  /// instead of 1.0 %), and in `eval land --envelope far --runs 10` 1 landing of 10 with SLAM,
+  /// 3 without, ended off the pad. 0 = off (the bare detector); pad_ellipse_params() sets 12.
   double refine_dark_loop_min_contrast = 0.0;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
@@ -311,10 +312,7 @@ class EllipseDetector {
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
   cv::Mat roi_up_, roi_map_;
-  cv::Mat dark_bh_, dark_mask_;
-  /// Step 7's dark loops (EllipseParams::refine_dark_loop_min_contrast) of the upsampled region
-  /// roi_up_ (its output positions in roi_map_) fitted as ellipses, appended to found.
-  void dark_loops(std::vector<Ellipse>& found, EllipseStats& st);
+  cv::Mat dark_bh_, dark_mask_;  ///< step 7's dark loops (scratch)
 };
 
 /// One-shot convenience wrapper around EllipseDetector (allocates its buffers each call).
