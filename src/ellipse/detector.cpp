@@ -756,9 +756,6 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
   return top + (bot - top) * fy;
 }
 
-}  // namespace
-
-namespace {
 // The boundaries of src's dark thin structures (EllipseParams::refine_dark_loop_min_contrast): the
 // blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
 // Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
@@ -943,8 +940,8 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       // The box: wider than the ring's band at the ends of a grazing view's major axis (0.16 a,
       // a up to ~6 b, b below refine_max_b_px), 3 px high (the band across the minor axis).
       thread_local std::vector<std::vector<cv::Point>> blobs;
-      dark_loop_boundaries(src, int(std::ceil(0.16 * 6.0 * max_b)) | 1, 3, p.refine_dark_loop_min_contrast,
-                           dark_bh_, dark_mask_, blobs);
+      dark_loop_boundaries(src, int(std::ceil(0.16 * 6.0 * max_b)) | 1, 3,
+                           p.refine_dark_loop_min_contrast, dark_bh_, dark_mask_, blobs);
       for (const auto& c : blobs) {
         if (c.size() < 16) continue;
         const cv::Rect box = cv::boundingRect(c);
@@ -952,7 +949,8 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
         if (lo < min_side || lo > max_small_side || hi > max_large_side) continue;
         all_pts.clear();
         for (const cv::Point& q : c)
-          all_pts.push_back(point_map ? point_map->at<cv::Point2f>(q.y, q.x) : cv::Point2f(float(q.x), float(q.y)));
+          all_pts.push_back(point_map ? point_map->at<cv::Point2f>(q.y, q.x)
+                                      : cv::Point2f(float(q.x), float(q.y)));
         // The loop holds the whole ellipse (both boundaries of the ring's band, or one).
         propose(all_pts, box, 3 * p.max_residual, true, 0.5);
       }
@@ -1003,7 +1001,6 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     found.insert(found.end(), more.begin(), more.end());
   }
 }
-
 
 // Pad-keyed proposals for step 7 (a landpad cascade's second pass): the ring of a marker seen at
 // a grazing angle (b of 5-8 px, a of 3-7 b) has, left and right of its centre, a dark band (the

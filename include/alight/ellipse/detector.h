@@ -130,10 +130,11 @@ struct EllipseParams {
   /// In a landpad cascade's second pass (detect_second_pass with blob regions), step 7 also
   /// proposes the regions of thin dark closed loops: the black-hat of the input (a closing with a
   /// flat box wider than a grazing ring's band, 0.16 a, minus the input) above its Otsu
-  /// threshold and at least this many grey levels (half the Otsu level gave the same figures); each boundary of its blobs that fits a small
-  /// ellipse (ElliFit, rho below 3x max_residual, half its outline covered) proposes its region,
-  /// where steps 1-6 run again upsampled. A ring about 1 px thick blurred by 3-5 px leaves Canny
-  /// faint, broken edges that no contour proposal reaches, but its black-hat is still one loop.
+  /// threshold and at least this many grey levels (half the Otsu level gave the same figures);
+  /// each boundary of its blobs that fits a small ellipse (ElliFit, rho below 3x max_residual,
+  /// half its outline covered) proposes its region, where steps 1-6 run again upsampled. A ring
+  /// about 1 px thick blurred by 3-5 px leaves Canny faint, broken edges that no contour
+  /// proposal reaches, but its black-hat is still one loop.
   /// The loops' own fits are proposals only: as detections they found 3-4 % more small pads,
   /// but a blurred band's boundary is not the ring's edge (5-8 px distance error median 1.8 %
   /// instead of 1.0 %), and in `eval land --envelope far --runs 10` 1 landing of 10 with SLAM,
