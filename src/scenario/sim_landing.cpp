@@ -77,7 +77,7 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
   };
   Eigen::Vector2d last_sighting_p_world_m = Eigen::Vector2d::Zero();
   // For the scale diagnostics: the true forward-camera centre of every cycle (world, m) and the
-  // SLAM's tracked outputs (capture time, map, camera centre in map units), of the approach.
+  // SLAM's tracked outputs (capture time, map, camera centre in map units, scales), of the approach.
   std::vector<std::pair<TimeNs, Eigen::Vector3d>> true_cam;
   std::vector<CycleRecord::SlamScale> slam_track;
   auto true_cam_at = [&](TimeNs t) {  // linear interpolation (clamped) in the cycle history
@@ -90,7 +90,6 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
     const double w = t1 > t0 ? static_cast<double>(t - t0) / static_cast<double>(t1 - t0) : 1.0;
     return Eigen::Vector3d(c0 + w * (c1 - c0));
   };
-  double last_fused_m_per_unit = 0.0;  // of the newest approach cycle with a tracked SLAM output
   auto scale_errors = [&]() {
     if (slam_track.empty() || true_cam.empty()) return;
     // The newest output, and the newest one before it (same map, within kScaleMaxSpanS) from
@@ -112,7 +111,7 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
     const double d_map = (s1.c_map - s0->c_map).norm();
     if (!(d_map > 0)) return;
     const double true_scale = d_true / d_map;
-    result.approach_slam_scale_error = last_fused_m_per_unit / true_scale - 1.0;
+    result.approach_slam_scale_error = s1.fused_m_per_unit / true_scale - 1.0;
     result.approach_slam_own_scale_error = s1.slam_m_per_unit / true_scale - 1.0;
   };
   runner.on_cycle = [&](const CycleRecord& rec) {
@@ -120,10 +119,14 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
                              rec.state == MissionState::kApproach;
     if (approaching) {
       true_cam.emplace_back(rec.t_ns, sim.T_world_cam(CameraId::kFront).translation());
-      if (rec.slam.t_capture_ns >= 0 &&
-          (slam_track.empty() || slam_track.back().t_capture_ns != rec.slam.t_capture_ns))
-        slam_track.push_back(rec.slam);
-      if (rec.slam.t_capture_ns >= 0) last_fused_m_per_unit = rec.slam.fused_m_per_unit;
+      // One entry per SLAM output; a later cycle with the same output refreshes the scale the
+      // estimator applies to it.
+      if (rec.slam.t_capture_ns >= 0) {
+        if (!slam_track.empty() && slam_track.back().t_capture_ns == rec.slam.t_capture_ns)
+          slam_track.back() = rec.slam;
+        else
+          slam_track.push_back(rec.slam);
+      }
     }
     if (approaching && rec.sightings > 0) {
       result.last_sighting_estimate_error_m = navigation_error(rec);
