@@ -96,22 +96,57 @@ int run_synthetic(const EvalEllipsesOptions& opt) {
   auto bin_of = [](double v) { return v >= 0.9 ? 0 : v >= 0.6 ? 1 : v >= 0.4 ? 2 : 3; };
   int truth[kBins] = {}, found[2][kBins] = {}, false_pos[2] = {};
   double ms[2] = {};
+  if (!opt.overlay_dir.empty()) {
+    std::error_code ec;
+    std::filesystem::create_directories(opt.overlay_dir, ec);
+    if (ec) return fail(fmt::format("cannot create {}: {}", opt.overlay_dir, ec.message()));
+  }
+  int overlays = 0;
   for (int i = 0; i < opt.synthetic; ++i) {
-    const eval::OcclusionScene sc = eval::occlusion_scene(opt.seed + unsigned(i));
+    const unsigned seed = opt.seed + unsigned(i);
+    const eval::OcclusionScene sc = eval::occlusion_scene(seed);
     for (double v : sc.visible) ++truth[bin_of(v)];
+    std::vector<Ellipse> det[2];
+    std::vector<bool> truth_found(sc.ellipses.size(), false);
+    bool any_false = false;
     for (int d = 0; d < 2; ++d) {
       const auto t0 = Clock::now();
-      const std::vector<Ellipse> det =
-          d == 0 ? ours.detect(sc.image) : eval::edge_drawing_ellipses(sc.image);
+      det[d] = d == 0 ? ours.detect(sc.image) : eval::edge_drawing_ellipses(sc.image);
       ms[d] += std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
       std::vector<int> f2t;
-      eval::match_ellipses(sc.ellipses, det, kMinIou, &f2t);
+      eval::match_ellipses(sc.ellipses, det[d], kMinIou, &f2t);
       for (int t : f2t) {
-        if (t >= 0)
+        if (t >= 0) {
           ++found[d][bin_of(sc.visible[size_t(t)])];
-        else
+          if (d == 0) truth_found[size_t(t)] = true;
+        } else {
           ++false_pos[d];
+          any_false = any_false || d == 0;
+        }
       }
+    }
+    // --overlay: the scenes where we missed an outline that is at least 60 % visible, or found
+    // a false one: truth green with its visible share (%), ours red on the left, EdgeDrawing
+    // blue on the right.
+    bool missed = false;
+    for (size_t t = 0; t < sc.ellipses.size(); ++t)
+      missed = missed || (!truth_found[t] && sc.visible[t] >= 0.6);
+    if (!opt.overlay_dir.empty() && (missed || any_false)) {
+      cv::Mat panel[2];
+      for (int d = 0; d < 2; ++d) {
+        cv::cvtColor(sc.image, panel[d], cv::COLOR_GRAY2BGR);
+        for (size_t t = 0; t < sc.ellipses.size(); ++t)
+          draw(panel[d], sc.ellipses[t], {0, 200, 0}, 3,
+               fmt::format("{:.0f}", 100 * sc.visible[t]));
+        for (const Ellipse& e : det[d])
+          draw(panel[d], e, d == 0 ? cv::Scalar{0, 0, 255} : cv::Scalar{255, 80, 0}, 1, "");
+      }
+      cv::Mat img;
+      cv::hconcat(panel[0], panel[1], img);
+      const auto out =
+          std::filesystem::path(opt.overlay_dir) / fmt::format("synthetic_{}.png", seed);
+      cv::imwrite(out.string(), img);
+      ++overlays;
     }
     if (!opt.json && (i + 1) % 50 == 0)
       fmt::print(stderr, "  {} of {} scenes\n", i + 1, opt.synthetic);
@@ -135,6 +170,9 @@ int run_synthetic(const EvalEllipsesOptions& opt) {
     fmt::print("  {:<16} {:>6} {:>6} {:>12}\n", bin_names[b], truth[b], found[0][b], found[1][b]);
   fmt::print("  {:<16} {:>6} {:>6} {:>12}\n", "false", "-", false_pos[0], false_pos[1]);
   fmt::print("  {:<16} {:>6} {:>6.0f} {:>12.0f}\n", "ms in all", "-", ms[0], ms[1]);
+  if (!opt.overlay_dir.empty())
+    fmt::print("{} scenes with a miss (>= 60 % visible) or a false ellipse drawn in {}\n", overlays,
+               opt.overlay_dir);
   return 0;
 }
 
@@ -399,8 +437,10 @@ const CommandRegistrar kRegistrar{
       cmd->add_option("--repeat", opt->repeat,
                       "Timed runs per image and detector (the median counts)")
           ->capture_default_str();
-      cmd->add_option("--overlay", opt->overlay_dir,
-                      "Write <DIR>/<name>_compare.png: truth green, ours red, EdgeDrawing blue");
+      cmd->add_option(
+          "--overlay", opt->overlay_dir,
+          "Write <DIR>/<name>_compare.png: truth green, ours red, EdgeDrawing blue (--synthetic: "
+          "synthetic_<seed>.png for scenes with a miss or a false ellipse)");
       cmd->add_flag("--detections", opt->detections,
                     "Also list every detection and what it matched");
       cmd->add_flag("--json", opt->json, "One JSON object with all figures");
