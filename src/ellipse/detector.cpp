@@ -92,6 +92,8 @@ std::string EllipseParams::validate() const {
   if (!(refine_max_b_px >= 0)) return "refine_max_b_px must be >= 0";
   if (refine_max_regions < 0) return "refine_max_regions must be >= 0";
   if (!(refine_dark_loop_min_contrast >= 0)) return "refine_dark_loop_min_contrast must be >= 0";
+  if (!(refine_dark_band_scale >= 0 && refine_dark_band_scale <= 4))
+    return "refine_dark_band_scale must be in [0, 4]";
   if (!(nms_relative >= 0)) return "nms_relative must be >= 0";
   return {};
 }
@@ -756,6 +758,15 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
   return top + (bot - top) * fy;
 }
 
+// Extents [input px] of a contour that may lie on an ellipse with 3.5 <= b < max_b: the
+// smaller side of its box is at least about b (half of the ellipse), the larger at most 2 a.
+struct SmallExtents {
+  int min_side, max_small_side, max_large_side;
+};
+SmallExtents small_extents(double max_b) {
+  return {5, int(std::ceil(2.6 * max_b)) + 2, int(std::ceil(2.0 * 5.0 * max_b)) + 2};
+}
+
 // The boundaries of src's dark thin structures (EllipseParams::refine_dark_loop_min_contrast): the
 // blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
 // Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
@@ -800,13 +811,11 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
   // contour with a compact bounding box gets an ElliFit on (a subsample of) its points; a small,
   // roughly elliptical fit not already detected proposes its region. The fits are capped per frame
   // (longest contours first), so the cost stays bounded in clutter.
+  bool bands_pending = false;
   {
     const EllipseParams& p = params_;
     const double max_b = p.refine_max_b_px;
-    // Extents [input px] of a contour that may lie on an ellipse with 3.5 <= b < max_b: the
-    // smaller side of its box is at least about b (half of the ellipse), the larger at most 2 a.
-    const int min_side = 5, max_small_side = int(std::ceil(2.6 * max_b)) + 2;
-    const int max_large_side = int(std::ceil(2.0 * 5.0 * max_b)) + 2;
+    const auto [min_side, max_small_side, max_large_side] = small_extents(max_b);
     constexpr int kMaxFits = 24;
     constexpr int kMaxPts = 48;
     struct Cand {
@@ -954,6 +963,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
         // The loop holds the whole ellipse (both boundaries of the ring's band, or one).
         propose(all_pts, box, 3 * p.max_residual, true, 0.5);
       }
+      bands_pending = true;
     }
   }
   if (proposals_.empty() && blob_regions_ == 0) return;
@@ -999,6 +1009,87 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     ++st.refine_regions;
     st.refine_found += int(more.size());
     found.insert(found.end(), more.begin(), more.end());
+  }
+  // After the regions: a band's fit only where steps 1-6 found no ellipse.
+  if (bands_pending && params_.refine_dark_band_scale > 0) dark_bands(point_map, found);
+}
+
+// Step 7, dark bands (EllipseParams::refine_dark_band_scale): each blob of the dark-loop mask the
+// size of a small ellipse is fitted on all its pixels, then five times on its middle: the mean
+// normalised radius of its pixels within 0.8-1.3 of the previous fit, per sector of 7.5 deg (the
+// H's bars, which a grazing view joins to the ring's band, lie inside 0.7; an algebraic fit to
+// the band's pixels themselves comes out small, by about their radial spread squared over b:
+// 4-9 % at b = 4-6 px). That middle, scaled to the edge it stands for, is a detection unless
+// steps 1-6 found the ellipse.
+void EllipseDetector::dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found) {
+  const EllipseParams& p = params_;
+  const SmallExtents ext = small_extents(p.refine_max_b_px);
+  constexpr double kRhoLo = 0.8, kRhoHi = 1.3;
+  constexpr int kRounds = 5, kSectors = 48, kMinArea = 24, kMinMiddle = 12;
+  constexpr double kMinCoverage = 0.7;
+  const int n = cv::connectedComponentsWithStats(dark_mask_, dark_labels_, dark_stats_,
+                                                 dark_centroids_, 8, CV_32S);
+  thread_local std::vector<cv::Point2f> pts, middle;
+  for (int l = 1; l < n; ++l) {
+    const cv::Rect box(
+        dark_stats_.at<int>(l, cv::CC_STAT_LEFT), dark_stats_.at<int>(l, cv::CC_STAT_TOP),
+        dark_stats_.at<int>(l, cv::CC_STAT_WIDTH), dark_stats_.at<int>(l, cv::CC_STAT_HEIGHT));
+    const int lo = std::min(box.width, box.height), hi = std::max(box.width, box.height);
+    if (lo < ext.min_side || lo > ext.max_small_side || hi > ext.max_large_side) continue;
+    if (dark_stats_.at<int>(l, cv::CC_STAT_AREA) < kMinArea) continue;
+    pts.clear();
+    for (int y = box.y; y < box.y + box.height; ++y) {
+      const int* row = dark_labels_.ptr<int>(y);
+      for (int x = box.x; x < box.x + box.width; ++x)
+        if (row[x] == l)
+          pts.push_back(point_map ? point_map->at<cv::Point2f>(y, x)
+                                  : cv::Point2f(float(x), float(y)));
+    }
+    std::optional<Ellipse> e = ellifit(pts);
+    for (int round = 0; round < kRounds && e; ++round) {
+      const double c = std::cos(e->theta), sn = std::sin(e->theta);
+      double sum_rho[kSectors] = {}, sum_cos[kSectors] = {}, sum_sin[kSectors] = {};
+      int count[kSectors] = {};
+      int n_in = 0;
+      for (const cv::Point2f& q : pts) {
+        const double dx = q.x - e->cx, dy = q.y - e->cy;
+        const double u = (c * dx + sn * dy) / e->a, v = (-sn * dx + c * dy) / e->b;
+        const double rho = std::sqrt(u * u + v * v);
+        if (!(rho > kRhoLo && rho < kRhoHi)) continue;
+        const int k =
+            std::clamp(int((std::atan2(v, u) + CV_PI) / (2 * CV_PI) * kSectors), 0, kSectors - 1);
+        sum_rho[k] += rho;
+        sum_cos[k] += u / rho;
+        sum_sin[k] += v / rho;
+        ++count[k];
+        ++n_in;
+      }
+      middle.clear();
+      for (int k = 0; k < kSectors; ++k) {
+        if (count[k] == 0) continue;
+        const double rho = sum_rho[k] / count[k], phi = std::atan2(sum_sin[k], sum_cos[k]);
+        const double u = e->a * rho * std::cos(phi), v = e->b * rho * std::sin(phi);
+        middle.emplace_back(float(e->cx + c * u - sn * v), float(e->cy + sn * u + c * v));
+      }
+      e = int(middle.size()) >= kMinMiddle && n_in >= 2 * kMinMiddle ? ellifit(middle)
+                                                                     : std::nullopt;
+    }
+    if (!e) continue;
+    const double b_edge = p.refine_dark_band_scale * e->b;
+    if (!(b_edge >= 3.5 && b_edge < p.refine_max_b_px) || !(e->a <= p.max_axis_ratio * e->b) ||
+        !(e->residual < 3 * p.max_residual))
+      continue;
+    int support = 0;
+    e->coverage = ellipse_coverage(*e, middle, std::max(p.inlier_px, 0.2 * e->b), &support);
+    if (e->coverage < kMinCoverage) continue;
+    e->a *= p.refine_dark_band_scale;
+    e->b *= p.refine_dark_band_scale;
+    e->support = support;
+    bool known = false;
+    for (const Ellipse& f : found)
+      known |= std::hypot(f.cx - e->cx, f.cy - e->cy) < std::max(1.5, 0.25 * f.b) &&
+               std::fabs(f.a - e->a) < 0.25 * f.a + 1 && std::fabs(f.b - e->b) < 0.25 * f.b + 1;
+    if (!known) found.push_back(*e);
   }
 }
 

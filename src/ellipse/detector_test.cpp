@@ -435,6 +435,38 @@ TEST(EllipseDetector, ContourClustersKeepTheSmallThinRingAndAddNoClutterEllipses
   EXPECT_TRUE(det.detect(bars).empty());
 }
 
+// The oblique pad of b = 5.2 px motion-blurred by 9 px along x: Canny's edges of the 1 px ring
+// break up and the second pass finds no edge-based ellipse. The dark-loop mask of the ring still
+// holds its band, and the band's middle (its mean normalised radius per sector) scaled by
+// 1 / 0.92 is the outer edge: centre within a pixel, axes within 8 % (measured: a 7 % long,
+// b 4-5 % short; the edges of the same ring blurred by 8 px, where they still form an ellipse,
+// give an a 11-14 % long).
+TEST(EllipseDetector, DarkBandsGiveTheOuterEdgeOfABlurredThinRing) {
+  for (const double theta : {-0.2, 0.1}) {
+    const Ellipse g = make_ellipse(160.3 + 3 * theta, 120.6, 20.0, 20.0 * 0.2588, theta);
+    cv::Mat img = render_oblique_pad(g, 150.0, unsigned(41 + 10 * theta));
+    cv::blur(img, img, cv::Size(9, 1));
+    for (const bool bands : {false, true}) {
+      EllipseParams p = paper_validation(EllipseParams{});
+      p.refine_dark_loop_min_contrast = 12.0;
+      p.refine_dark_band_scale = bands ? 1.0 / 0.92 : 0.0;
+      EllipseDetector det(p);
+      det.detect_first_pass(img);
+      const auto found = det.detect_second_pass(nullptr, 4);
+      const Ellipse* d = find_match(found, g);
+      if (!bands) {
+        EXPECT_EQ(d, nullptr) << theta;
+        continue;
+      }
+      ASSERT_NE(d, nullptr) << theta;
+      EXPECT_LT(std::hypot(d->cx - g.cx, d->cy - g.cy), 1.0) << theta;
+      EXPECT_NEAR(d->a / g.a, 1.0, 0.08) << theta;
+      EXPECT_NEAR(d->b / g.b, 1.0, 0.08) << theta;
+      EXPECT_LT(angle_diff(d->theta, g.theta), 0.05) << theta;
+    }
+  }
+}
+
 TEST(EllipseParams, Validate) {
   EXPECT_EQ(EllipseParams{}.validate(), "");
   EllipseParams p;

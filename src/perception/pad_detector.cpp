@@ -114,6 +114,8 @@ std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& 
 EllipseParams pad_ellipse_params() {
   EllipseParams p = paper_validation(EllipseParams{});
   p.refine_dark_loop_min_contrast = 12.0;  // the pad's ring: thin, dark, often motion-blurred
+  // The ring's band 0.84-1.0 r: the outer edge over the band's middle.
+  p.refine_dark_band_scale = 2.0 / (1.0 + landpad_design::kRingInner);
   return p;
 }
 

@@ -1,5 +1,6 @@
 #include "alight/perception/pad_detector.h"
 
+#include <algorithm>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
@@ -105,9 +106,11 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 // The eval's small pads (5 <= b < 8 px, view <= 80 deg) on the first 400 frames of `alight eval
 // detect --seed 3`, where most misses are blurred by 3-5 px: a ring ~1 px thick blurred so leaves
 // Canny faint, broken edges that no contour proposal reaches, but its black-hat is still one dark
-// loop, which proposes the region (EllipseParams::refine_dark_loop_min_contrast). Measured: 31 of
-// 41 with the dark loops, 29 without, no false frame either way (on all 1500 frames of the seed:
-// 143 against 128 of 189).
+// loop, which proposes the region (EllipseParams::refine_dark_loop_min_contrast), and whose
+// band's middle scaled to the outer edge is a detection of its own where steps 1-6 find nothing
+// (refine_dark_band_scale). Measured: 29 of 41 without either, 31 with the loops' regions, 35
+// with the bands too; no false frame in any; distance error median of the small pads found
+// 0.98 / 0.70 / 0.98 % (on all 1500 frames of the seed: 128 / 143 / 158 of 189).
 TEST(PadDetectorSmall, FindsMotionBlurredSmallPadsByTheirDarkLoops) {
   auto scene = render::load_scene(render::default_scene_path("cluttered"));
   ASSERT_TRUE(scene.ok()) << scene.error();
@@ -120,50 +123,56 @@ TEST(PadDetectorSmall, FindsMotionBlurredSmallPadsByTheirDarkLoops) {
   std::string error;
   const auto world = eval::make_world(std::move(*scene), *front, *bottom, cfg.params, &error);
   ASSERT_TRUE(world) << error;
-  auto small_hits = [&](double min_contrast, int* false_frames, int* small) {
-    cfg.detector.ellipse.refine_dark_loop_min_contrast = min_contrast;
-    const std::vector<eval::FrameResult> frames = eval::run_sweep(*world, cfg);
-    int hits = 0;
-    *false_frames = *small = 0;
-    for (const auto& f : frames) {
-      *false_frames += f.false_positives > 0;
-      if (!f.pad_visible || f.minor_px < 5 || f.minor_px >= 8 || f.view_angle_deg > 80) continue;
-      ++*small;
-      hits += f.detected;
-    }
-    return hits;
+  struct Hits {
+    int found = 0, small = 0, false_frames = 0;
+    double distance_error_median = 0;
   };
-  int false_on = 0, false_off = 0, small = 0;
-  const int off = small_hits(0.0, &false_off, &small);
-  const int on = small_hits(PadDetectorParams{}.ellipse.refine_dark_loop_min_contrast, &false_on, &small);
-  std::printf("small pads found: %d of %d with the dark loops, %d without; false frames %d / %d\n", on, small,
-              off, false_on, false_off);
-  EXPECT_GE(on, off + 2);
-  EXPECT_LE(false_on, false_off);
+  auto small_hits = [&](double min_contrast, double band_scale) {
+    cfg.detector.ellipse.refine_dark_loop_min_contrast = min_contrast;
+    cfg.detector.ellipse.refine_dark_band_scale = band_scale;
+    const std::vector<eval::FrameResult> frames = eval::run_sweep(*world, cfg);
+    Hits h;
+    std::vector<double> errors;
+    for (const auto& f : frames) {
+      h.false_frames += f.false_positives > 0;
+      if (!f.pad_visible || f.minor_px < 5 || f.minor_px >= 8 || f.view_angle_deg > 80) continue;
+      ++h.small;
+      if (!f.detected) continue;
+      ++h.found;
+      errors.push_back(std::fabs(f.errors.distance_rel));
+    }
+    std::sort(errors.begin(), errors.end());
+    h.distance_error_median = errors.empty() ? 1.0 : errors[errors.size() / 2];
+    return h;
+  };
+  const EllipseParams pad = PadDetectorParams{}.ellipse;
+  const Hits off = small_hits(0.0, 0.0);
+  const Hits loops = small_hits(pad.refine_dark_loop_min_contrast, 0.0);
+  const Hits bands = small_hits(pad.refine_dark_loop_min_contrast, pad.refine_dark_band_scale);
+  for (const auto& [name, h] : {std::pair{"neither", off}, {"loops", loops}, {"loops and bands", bands}})
+    std::printf("%-16s small pads found %d of %d, false frames %d, distance error median %.2f %%\n", name,
+                h.found, h.small, h.false_frames, 100 * h.distance_error_median);
+  EXPECT_GE(loops.found, off.found + 2);
+  EXPECT_GE(bands.found, loops.found + 2);
+  EXPECT_LE(loops.false_frames, off.false_frames);
+  EXPECT_LE(bands.false_frames, off.false_frames);
+  // The bands' poses: not the biased boundaries' (1.8 % on all 1500 frames).
+  EXPECT_LT(bands.distance_error_median, 0.015);
 }
 
-// KNOWN FAILURE, disabled: issue 2's target, recall >= 0.9 in the small bin (11 of 15 today;
-// `alight eval detect --n 1500` 5-8 px recall 0.73 / 0.70 on seeds 1 / 2 with the cascade's
-// pad-keyed regions, 0.69 / 0.65 without). Seed 1 without them, 5-8 px and view <= 80 deg: 128
-// hits, 46 without the ring's ellipse, 13 rejected by the matcher (NCC 0.27-0.51; accepting
-// >= 0.5 for b < 8 px gains 2 and gives 0.8 % false frames). `--diagnose-small`, all views: the
-// second pass on the true region finds 17 (2x) / 8 (3x) of 60 misses without an ellipse; most of
-// the rest are motion-blurred by > 3 px, and the second pass's Canny floor divided by k, a lower
-// noise factor or low ratio, blur sigma 1.4-2 and 3x upsampling found no more (eval detect
-// --n 600). Session 7, seed 1, 5-8 px, view <= 80 deg (51 misses, all forward camera at views
-// of 67-80 deg): 41 without an ellipse, 10 rejected. On the true ring ellipse the matcher
-// verifies 29 of the 41 (eval detect's no_ellipse_true_ring_verified); an image-domain check
-// (reference rendered into the pixels, 13 blur kernels; commit "image-domain check", reverted)
-// 8 more, but it gains no recall on the fitted ellipses and costs 0.5 ms. Also without effect:
-// relaxed Canny / validation in the pad-keyed regions, 8 or 16 of them. Oracle experiments (not
-// kept): Wiener deconvolution with the true motion kernel lets the second pass find 15 of the 31
-// blurred misses in the true region (3 without); maximising the matcher's NCC over the ellipse
-// from the true one off by 15 % in a and b recovers an ellipse within tolerance in 26 of 41.
-// Kept: that refinement on the matcher-rejected small candidates (refine_rejected_max), 5-8 px
-// recall 78.2 / 74.6 % on seeds 1 / 2 (refine_accept_min_score 0.7); what remains is 41 / 49 misses without any ellipse at
-// the pad (24 / 17 of them motion-blurred by more than 3 px) and 0 / 2 rejected.
-// Run with --gtest_also_run_disabled_tests.
-TEST(PadDetectorSmall, DISABLED_FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
+// Issue 2's target in the small bin, recall >= 0.9, on these 15 pads: met since the dark bands
+// (refine_dark_band_scale; disabled as a known failure until then, at 11 of 15). On the eval's
+// sweep it is still short: `alight eval detect --n 1500` seeds 1 / 2 / 3, 5-8 px recall 87.8 /
+// 87.8 / 83.6 %. What remains there is mostly rings blurred by more than 3 px on which no
+// variant of the ellipse stage finds an ellipse, even on the true region upsampled 2-3x
+// (`--diagnose-small`: 7 of 48 misses at views <= 80 deg), and some 20 that the matcher rejects
+// even on the true ring's ellipse. Tried before (not kept): relaxed Canny or validation in the
+// pad-keyed regions, 8 or 16 of them, an image-domain check against the rendered reference
+// (8 more verified on true ellipses, none on fitted ones, 0.5 ms), accepting NCC >= 0.5 below
+// 8 px (+2 pads, 0.8 % false frames); oracles: Wiener deconvolution with the true motion kernel
+// (15 of 31 blurred misses found), the matcher's NCC maximised from an ellipse 15 % off (26 of
+// 41; kept as refine_rejected_max for matcher-rejected candidates).
+TEST(PadDetectorSmall, FindsNinetyPercentOfPadsWithMinorSemiAxisFiveToEightPixels) {
   std::string missed;
   EXPECT_GE(small_pad_hits(PadDetectorParams{}, &missed), 14) << "of 15; missed:" << missed;
 }

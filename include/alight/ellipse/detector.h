@@ -135,11 +135,20 @@ struct EllipseParams {
   /// half its outline covered) proposes its region, where steps 1-6 run again upsampled. A ring
   /// about 1 px thick blurred by 3-5 px leaves Canny faint, broken edges that no contour
   /// proposal reaches, but its black-hat is still one loop.
-  /// The loops' own fits are proposals only: as detections they found 3-4 % more small pads,
+  /// The loops' boundaries are proposals only: as detections they found 3-4 % more small pads,
   /// but a blurred band's boundary is not the ring's edge (5-8 px distance error median 1.8 %
   /// instead of 1.0 %), and in `eval land --envelope far --runs 10` 1 landing of 10 with SLAM,
   /// 3 without, ended off the pad. 0 = off (the bare detector); pad_ellipse_params() sets 12.
   double refine_dark_loop_min_contrast = 0.0;
+  /// With dark loops on: the middle of each loop's band (the mean radius of all its pixels per
+  /// sector, which blur widens on both sides alike) is fitted, and that ellipse times this
+  /// factor is a detection where steps 1-6 found none there. The landpad: 1 / 0.92, the ring's
+  /// outer edge over the middle of its band 0.84-1.0 r. eval detect --n 1500, 5-8 px recall on
+  /// seeds 1 / 2 / 3: 83.0 / 82.7 / 75.7 % -> 87.8 / 87.8 / 83.6 %, false frames 0 / 2 / 0
+  /// unchanged; the new detections' distance error median +1.9 % (p90 4.4 %, seed 3; a heavy
+  /// motion blur still leaves some bias: test DarkBandsGiveTheOuterEdgeOfABlurredThinRing).
+  /// 0 = off.
+  double refine_dark_band_scale = 0.0;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
 
@@ -252,6 +261,8 @@ class EllipseDetector {
   /// carried through the point map's local Jacobian if there is one (a gradient is a covector:
   /// it maps by J^-T). Zero where the gradient or the map degenerates.
   cv::Point2f edge_normal(const cv::Point& q) const;
+  /// Step 7's dark bands (EllipseParams::refine_dark_band_scale) into found.
+  void dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found);
   /// Up to n regions (input pixels) from pad-keyed proposals, not covered by regions.
   void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
@@ -313,7 +324,8 @@ class EllipseDetector {
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
   cv::Mat roi_up_, roi_map_;
-  cv::Mat dark_bh_, dark_mask_;  ///< step 7's dark loops (scratch)
+  cv::Mat dark_bh_, dark_mask_, dark_labels_, dark_stats_,
+      dark_centroids_;  ///< step 7's dark loops (scratch)
 };
 
 /// One-shot convenience wrapper around EllipseDetector (allocates its buffers each call).
