@@ -771,14 +771,18 @@ SmallExtents small_extents(double max_b) {
 // blobs of its black-hat (a closing with a flat kw x kh box, minus src) above the black-hat's
 // Otsu threshold and at least min_contrast grey levels, as point lists (cv::findContours, every
 // boundary pixel). bh and mask are scratch.
-void dark_loop_boundaries(const cv::Mat& src, int kw, int kh, double min_contrast, cv::Mat& bh,
-                          cv::Mat& mask, std::vector<std::vector<cv::Point>>& out) {
+double dark_loop_boundaries(const cv::Mat& src, int kw, int kh, double min_contrast, cv::Mat& bh,
+                            cv::Mat& mask, std::vector<std::vector<cv::Point>>& out) {
   cv::morphologyEx(src, bh, cv::MORPH_BLACKHAT,
                    cv::getStructuringElement(cv::MORPH_RECT, cv::Size(kw, kh)));
-  const double otsu = cv::threshold(bh, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
-  if (otsu < min_contrast) cv::threshold(bh, mask, min_contrast, 255, cv::THRESH_BINARY);
+  double level = cv::threshold(bh, mask, 0, 255, cv::THRESH_BINARY | cv::THRESH_OTSU);
+  if (level < min_contrast) {
+    cv::threshold(bh, mask, min_contrast, 255, cv::THRESH_BINARY);
+    level = min_contrast;
+  }
   out.clear();
   cv::findContours(mask, out, cv::RETR_LIST, cv::CHAIN_APPROX_NONE);
+  return level;
 }
 }  // namespace
 
@@ -949,8 +953,9 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       // The box: wider than the ring's band at the ends of a grazing view's major axis (0.16 a,
       // a up to ~6 b, b below refine_max_b_px), 3 px high (the band across the minor axis).
       thread_local std::vector<std::vector<cv::Point>> blobs;
-      dark_loop_boundaries(src, int(std::ceil(0.16 * 6.0 * max_b)) | 1, 3,
-                           p.refine_dark_loop_min_contrast, dark_bh_, dark_mask_, blobs);
+      dark_level_ =
+          dark_loop_boundaries(src, int(std::ceil(0.16 * 6.0 * max_b)) | 1, 3,
+                               p.refine_dark_loop_min_contrast, dark_bh_, dark_mask_, blobs);
       for (const auto& c : blobs) {
         if (c.size() < 16) continue;
         const cv::Rect box = cv::boundingRect(c);
@@ -1014,23 +1019,46 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
   if (bands_pending && params_.refine_dark_band_scale > 0) dark_bands(point_map, found);
 }
 
-// Step 7, dark bands (EllipseParams::refine_dark_band_scale): each blob of the dark-loop mask the
-// size of a small ellipse is fitted on all its pixels, then five times on its middle: the mean
-// normalised radius of its pixels within 0.8-1.3 of the previous fit, per sector of 7.5 deg (the
-// H's bars, which a grazing view joins to the ring's band, lie inside 0.7; an algebraic fit to
-// the band's pixels themselves comes out small, by about their radial spread squared over b:
-// 4-9 % at b = 4-6 px). That middle, scaled to the edge it stands for, is a detection unless
-// steps 1-6 found the ellipse.
+// Step 7, dark bands (EllipseParams::refine_dark_band_scale), in two masks: the dark loops'
+// (the black-hat above its level), then with hysteresis (above half that level, the components
+// that hold a pixel of the first mask), which keeps a band whose arcs the blur thinned below the
+// level (a diagonal blur leaves a grazing ring's long sides faint and its ends strong). eval
+// detect --n 1500 seeds 1 / 2 / 3, 5-8 px recall: 87.8 / 87.8 / 83.6 % with the first mask alone,
+// 88.3 / 90.4 / 85.7 % with both (false frames 0 / 3 / 0); the second alone: 85.2 % on seed 3.
 void EllipseDetector::dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found) {
+  fit_bands(dark_mask_, nullptr, point_map, found);
+  cv::threshold(dark_bh_, dark_low_, 0.5 * dark_level_, 255, cv::THRESH_BINARY);
+  fit_bands(dark_low_, &dark_mask_, point_map, found);
+}
+
+// One mask's bands: each blob the size of a small ellipse (holding a pixel of `seeds` if given)
+// is fitted on all its pixels, then five times on its middle: the mean normalised radius of its
+// pixels within 0.8-1.3 of the previous fit, per sector of 7.5 deg (the H's bars, which a grazing
+// view joins to the ring's band, lie inside 0.7; an algebraic fit to the band's pixels themselves
+// comes out small, by about their radial spread squared over b: 4-9 % at b = 4-6 px). That
+// middle, scaled to the edge it stands for, is a detection unless an ellipse is known there.
+void EllipseDetector::fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* point_map,
+                                std::vector<Ellipse>& found) {
   const EllipseParams& p = params_;
   const SmallExtents ext = small_extents(p.refine_max_b_px);
   constexpr double kRhoLo = 0.8, kRhoHi = 1.3;
   constexpr int kRounds = 5, kSectors = 48, kMinArea = 24, kMinMiddle = 12;
   constexpr double kMinCoverage = 0.7;
-  const int n = cv::connectedComponentsWithStats(dark_mask_, dark_labels_, dark_stats_,
-                                                 dark_centroids_, 8, CV_32S);
+  const int n =
+      cv::connectedComponentsWithStats(mask, dark_labels_, dark_stats_, dark_centroids_, 8, CV_32S);
+  thread_local std::vector<uint8_t> seeded;
+  seeded.assign(size_t(n), seeds ? 0 : 1);
+  if (seeds) {
+    for (int y = 0; y < seeds->rows; ++y) {
+      const uint8_t* m = seeds->ptr<uint8_t>(y);
+      const int* lab = dark_labels_.ptr<int>(y);
+      for (int x = 0; x < seeds->cols; ++x)
+        if (m[x]) seeded[size_t(lab[x])] = 1;
+    }
+  }
   thread_local std::vector<cv::Point2f> pts, middle;
   for (int l = 1; l < n; ++l) {
+    if (!seeded[size_t(l)]) continue;
     const cv::Rect box(
         dark_stats_.at<int>(l, cv::CC_STAT_LEFT), dark_stats_.at<int>(l, cv::CC_STAT_TOP),
         dark_stats_.at<int>(l, cv::CC_STAT_WIDTH), dark_stats_.at<int>(l, cv::CC_STAT_HEIGHT));

@@ -143,11 +143,12 @@ struct EllipseParams {
   /// With dark loops on: the middle of each loop's band (the mean radius of all its pixels per
   /// sector, which blur widens on both sides alike) is fitted, and that ellipse times this
   /// factor is a detection where steps 1-6 found none there. The landpad: 1 / 0.92, the ring's
-  /// outer edge over the middle of its band 0.84-1.0 r. eval detect --n 1500, 5-8 px recall on
-  /// seeds 1 / 2 / 3: 83.0 / 82.7 / 75.7 % -> 87.8 / 87.8 / 83.6 %, false frames 0 / 2 / 0
-  /// unchanged; the new detections' distance error median +1.9 % (p90 4.4 %, seed 3; a heavy
-  /// motion blur still leaves some bias: test DarkBandsGiveTheOuterEdgeOfABlurredThinRing).
-  /// 0 = off.
+  /// outer edge over the middle of its band 0.84-1.0 r. The bands come from the dark loops' mask
+  /// and from the same with hysteresis (half its level, grown from it). eval detect --n 1500,
+  /// 5-8 px recall on seeds 1 / 2 / 3: 83.0 / 82.7 / 75.7 % -> 88.3 / 90.4 / 85.7 %, false
+  /// frames 0 / 2 / 0 -> 0 / 3 / 0; the new detections' distance error median +1.9 % (p90
+  /// 4.4 %, seed 3, first mask; a heavy motion blur still leaves some bias: test
+  /// DarkBandsGiveTheOuterEdgeOfABlurredThinRing). 0 = off.
   double refine_dark_band_scale = 0.0;
   // Step 8: non-maximum suppression.
   double nms_relative = 0.1;  ///< same ellipse if centres and axes agree within this fraction of a
@@ -263,6 +264,9 @@ class EllipseDetector {
   cv::Point2f edge_normal(const cv::Point& q) const;
   /// Step 7's dark bands (EllipseParams::refine_dark_band_scale) into found.
   void dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found);
+  /// The bands of one mask (components holding a pixel of seeds, if given) into found.
+  void fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* point_map,
+                 std::vector<Ellipse>& found);
   /// Up to n regions (input pixels) from pad-keyed proposals, not covered by regions.
   void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
@@ -324,6 +328,8 @@ class EllipseDetector {
   // Second pass: its own detector (second pass off) and buffers.
   std::unique_ptr<EllipseDetector> fine_;
   cv::Mat roi_up_, roi_map_;
+  double dark_level_ = 0;  ///< the dark loops' black-hat level (Otsu, at least the minimum)
+  cv::Mat dark_low_;       ///< the black-hat above half that level
   cv::Mat dark_bh_, dark_mask_, dark_labels_, dark_stats_,
       dark_centroids_;  ///< step 7's dark loops (scratch)
 };
