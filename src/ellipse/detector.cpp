@@ -758,6 +758,15 @@ cv::Point2f sample_map(const cv::Mat& map, float x, float y) {
   return top + (bot - top) * fy;
 }
 
+// Whether e is about one of found (centre within a quarter of its b, axes within a quarter): a
+// second pass's fit of an ellipse already detected.
+bool near_one_of(const std::vector<Ellipse>& found, const Ellipse& e) {
+  return std::any_of(found.begin(), found.end(), [&](const Ellipse& f) {
+    return std::hypot(f.cx - e.cx, f.cy - e.cy) < std::max(1.5, 0.25 * f.b) &&
+           std::fabs(f.a - e.a) < 0.25 * f.a + 1 && std::fabs(f.b - e.b) < 0.25 * f.b + 1;
+  });
+}
+
 // Extents [input px] of a contour that may lie on an ellipse with 3.5 <= b < max_b: the
 // smaller side of its box is at least about b (half of the ellipse), the larger at most 2 a.
 struct SmallExtents {
@@ -923,11 +932,7 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
       if (!e || !(e->b >= 3.5 && e->b < max_b) || !(e->a <= p.max_axis_ratio * e->b) ||
           !(e->residual < max_res))
         return;
-      bool known = false;
-      for (const Ellipse& f : found)
-        known |= std::hypot(f.cx - e->cx, f.cy - e->cy) < std::max(1.5, 0.25 * f.b) &&
-                 std::fabs(f.a - e->a) < 0.25 * f.a + 1 && std::fabs(f.b - e->b) < 0.25 * f.b + 1;
-      if (known) return;
+      if (near_one_of(found, *e)) return;
       int support = 0;
       e->coverage = ellipse_coverage(*e, all, p.inlier_px, &support);
       e->support = support;
@@ -1113,11 +1118,7 @@ void EllipseDetector::fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const
     e->a *= p.refine_dark_band_scale;
     e->b *= p.refine_dark_band_scale;
     e->support = support;
-    bool known = false;
-    for (const Ellipse& f : found)
-      known |= std::hypot(f.cx - e->cx, f.cy - e->cy) < std::max(1.5, 0.25 * f.b) &&
-               std::fabs(f.a - e->a) < 0.25 * f.a + 1 && std::fabs(f.b - e->b) < 0.25 * f.b + 1;
-    if (!known) found.push_back(*e);
+    if (!near_one_of(found, *e)) found.push_back(*e);
   }
 }
 
