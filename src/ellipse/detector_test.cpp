@@ -478,6 +478,11 @@ TEST(EllipseParams, Validate) {
   p = {};
   p.min_coverage = 1.5;
   EXPECT_NE(p.validate(), "");
+  p = {};
+  p.refine_dark_band_scale = -1.0;
+  EXPECT_NE(p.validate(), "");
+  p.refine_dark_band_scale = 1.0 / 0.92;
+  EXPECT_EQ(p.validate(), "");
 }
 
 }  // namespace
