@@ -824,7 +824,6 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
   // contour with a compact bounding box gets an ElliFit on (a subsample of) its points; a small,
   // roughly elliptical fit not already detected proposes its region. The fits are capped per frame
   // (longest contours first), so the cost stays bounded in clutter.
-  bool bands_pending = false;
   {
     const EllipseParams& p = params_;
     const double max_b = p.refine_max_b_px;
@@ -973,7 +972,6 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
         // The loop holds the whole ellipse (both boundaries of the ring's band, or one).
         propose(all_pts, box, 3 * p.max_residual, true, 0.5);
       }
-      bands_pending = true;
     }
   }
   if (proposals_.empty() && blob_regions_ == 0) return;
@@ -1020,8 +1018,11 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
     st.refine_found += int(more.size());
     found.insert(found.end(), more.begin(), more.end());
   }
-  // After the regions: a band's fit only where steps 1-6 found no ellipse.
-  if (bands_pending && params_.refine_dark_band_scale > 0) dark_bands(point_map, found);
+  // After the regions: a band's fit only where steps 1-6 found no ellipse, from the dark loops'
+  // mask made above (a cascade's second pass with dark loops on).
+  if (params_.refine_dark_band_scale > 0 && params_.refine_dark_loop_min_contrast > 0 &&
+      blob_regions_ > 0)
+    dark_bands(point_map, found);
 }
 
 // Step 7, dark bands (EllipseParams::refine_dark_band_scale), in two masks: the dark loops'
