@@ -59,6 +59,9 @@ std::string EllipseParams::validate() const {
   if (!(max_turn_deg > 0 && max_turn_deg < 180)) return "max_turn_deg must be in (0, 180)";
   if (short_segment_px < 0) return "short_segment_px must be >= 0";
   if (!(max_length_ratio >= 1)) return "max_length_ratio must be >= 1";
+  if (!(single_arc_min_px >= 0)) return "single_arc_min_px must be >= 0 (0 = off)";
+  if (!(single_arc_min_sagitta_px > 0)) return "single_arc_min_sagitta_px must be > 0";
+  if (!(single_arc_max_rms_px > 0)) return "single_arc_max_rms_px must be > 0";
   if (group_max_gap_px < 0) return "group_max_gap_px must be >= 0";
   if (!(group_max_turn_deg >= 0 && group_max_turn_deg < 180))
     return "group_max_turn_deg must be in [0, 180)";
@@ -153,7 +156,8 @@ void EllipseDetector::detect_edges(const cv::Mat& gray, EllipseStats& st) {
 
 // Step 4 for one contour: splits its Douglas-Peucker polyline where one of the paper's three
 // conditions fails (curvature sign, neighbouring lengths, tangent angle) and keeps the convex
-// arcs of two or more segments (one segment is a straight line).
+// arcs of two or more segments (one segment is a straight line, unless single_segment_arc says
+// it is an arc).
 void EllipseDetector::segment_curves(std::span<const cv::Point2f> pts,
                                      std::span<const cv::Point> raw, std::span<const int> verts,
                                      bool closed) {
@@ -265,12 +269,65 @@ int EllipseDetector::arc_polarity(std::span<const cv::Point> raw, int i0, int i1
   return 0;
 }
 
+// EllipseParams::single_arc_min_px: whether the points pts[i0..i1] (indices mod pts.size()) of
+// one Douglas-Peucker segment of the given chord length lie on an arc rather than a line. The
+// offsets from the chord are fitted by least squares with s * 4 t (1 - t) (t in [0, 1] along the
+// chord: a parabola through both ends, which is the circle of sagitta s to second order). If it
+// is one, turn is set to the signed turning of the circle through the ends with that sagitta
+// (8 s / L, its end tangents rotated by -+4 s / L from the chord) and the start and end tangents
+// are returned.
+std::optional<std::pair<cv::Point2f, cv::Point2f>> EllipseDetector::single_segment_arc(
+    std::span<const cv::Point2f> pts, int i0, int i1, float length, float& turn) const {
+  const EllipseParams& p = params_;
+  if (!(p.single_arc_min_px > 0) || length < p.single_arc_min_px) return std::nullopt;
+  const int n = int(pts.size());
+  const cv::Point2f a = pts[i0 % n];
+  const cv::Point2f d = unit(pts[i1 % n] - a), nrm(-d.y, d.x);
+  auto offset = [&](int i, double& basis) {
+    const cv::Point2f q = pts[i % n] - a;
+    const double t = q.dot(d) / length;
+    basis = 4 * t * (1 - t);
+    return double(q.dot(nrm));
+  };
+  double sxy = 0, sxx = 0;
+  for (int i = i0; i <= i1; ++i) {
+    double basis;
+    const double off = offset(i, basis);
+    sxy += basis * off;
+    sxx += basis * basis;
+  }
+  const int count = i1 - i0 + 1;
+  if (count < 8 || !(sxx > 0)) return std::nullopt;
+  const double sag = sxy / sxx;  // > 0: bulging toward nrm
+  if (std::fabs(sag) < p.single_arc_min_sagitta_px) return std::nullopt;
+  double sum_r2 = 0;
+  for (int i = i0; i <= i1; ++i) {
+    double basis;
+    const double r = offset(i, basis) - sag * basis;
+    sum_r2 += r * r;
+  }
+  if (std::sqrt(sum_r2 / count) > p.single_arc_max_rms_px) return std::nullopt;
+  // Bulging toward nrm, the curve starts turned toward it by half the turn and ends turned away:
+  // it turns from nrm's side back across the chord (negative turn_angle).
+  const float half = float(4.0 * sag / length);
+  turn = -2 * half;
+  const float c = std::cos(half), s = std::sin(half);
+  return std::pair{cv::Point2f(c * d.x - s * d.y, s * d.x + c * d.y),
+                   cv::Point2f(c * d.x + s * d.y, -s * d.x + c * d.y)};
+}
+
 void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const cv::Point> raw,
                               std::span<const int> u, std::span<const float> seg_len,
                               std::span<const float> turn, int first, int last, bool closed) {
-  if (last - first < 2) return;  // a single segment is a straight line
   const int n = int(pts.size());
   float total = 0, length = seg_len[first];
+  // A single segment is a straight line, unless it is long and its points bulge like an arc.
+  std::optional<std::pair<cv::Point2f, cv::Point2f>> single_tangents;
+  if (last - first < 2) {
+    if (closed || last - first < 1) return;
+    single_tangents = single_segment_arc(pts, u[first], u[last], length, total);
+    if (!single_tangents) return;
+  }
   for (int k = first + 1; k < last; ++k) {
     total += turn[k];
     length += seg_len[k];
@@ -287,8 +344,10 @@ void EllipseDetector::add_arc(std::span<const cv::Point2f> pts, std::span<const 
   arc.end = int(arc_pts_.size());
   if (uses_gradient_check())
     for (int i = i0; i <= i1 - (closed ? 1 : 0); ++i) arc_nrm_.push_back(edge_normal(raw[i % n]));
-  cv::Point2f t0 = unit(pts[u[first + 1] % n] - pts[u[first] % n]);
-  cv::Point2f t1 = unit(pts[u[last] % n] - pts[u[last - 1] % n]);
+  cv::Point2f t0 =
+      single_tangents ? single_tangents->first : unit(pts[u[first + 1] % n] - pts[u[first] % n]);
+  cv::Point2f t1 =
+      single_tangents ? single_tangents->second : unit(pts[u[last] % n] - pts[u[last - 1] % n]);
   cv::Point2f p0 = pts[i0 % n], p1 = pts[i1 % n];
   int polarity = arc_polarity(raw, i0, i1);
   if (total < 0) {
@@ -728,6 +787,9 @@ EllipseParams second_pass_params(const EllipseParams& p, int k) {
   const double s = 1.0 / k;
   f.dp_epsilon_px *= s;
   f.short_segment_px *= s;
+  f.single_arc_min_px *= s;
+  f.single_arc_min_sagitta_px *= s;
+  f.single_arc_max_rms_px *= s;
   f.group_max_gap_px *= s;
   f.group_end_uncertainty_px *= s;
   f.completion_loose_band = p.refine_completion_loose_band;

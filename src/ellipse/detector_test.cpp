@@ -164,6 +164,46 @@ TEST(ArcLink, APixelStepAcrossATwoPixelGapStillLinks) {
   EXPECT_NEAR(arc_link::cost(p1, t1, along, t1, lim), 8.0f, 1e-2f);
 }
 
+TEST(EllipseDetector, SingleSegmentArcsFindALargeDiscWhoseOutlineTicksBreak) {
+  // A dark disc of r = 80-100 px whose outline 16 short ticks cross (alternately black and white,
+  // like a dial's marks): the outline's contour breaks at each tick into pieces of about 30 px,
+  // which Douglas-Peucker (eps 1.5 px) makes one segment each. 20 configurations (radius, ticks'
+  // phase): measured 2 found without single-segment arcs, 13 with them. With them, one false
+  // ellipse (r = 100, phase 0.3: 37 x 10 px, the disc's top arc closed by two ticks' ends).
+  EllipseParams off;
+  off.single_arc_min_px = 0;
+  int found[2] = {}, false_pos[2] = {};
+  for (const double r : {80.0, 85.0, 90.0, 95.0, 100.0}) {
+    for (const double phase : {0.1, 0.3, 0.5, 0.7}) {
+      cv::Mat img(240, 320, CV_8UC1, cv::Scalar(170));
+      const cv::Point2d c(160.3, 120.56);
+      cv::circle(img, cv::Point(int(c.x * 16), int(c.y * 16)), int(r * 16), cv::Scalar(60),
+                 cv::FILLED, cv::LINE_AA, 4);
+      constexpr int kTicks = 16;
+      for (int k = 0; k < kTicks; ++k) {
+        const double a = 2 * M_PI * (k + phase) / kTicks;
+        const cv::Point2d u(std::cos(a), std::sin(a));
+        const cv::Point2d p0 = c + (r - 8) * u, p1 = c + (r + 12) * u;
+        cv::line(img, cv::Point(int(p0.x * 16), int(p0.y * 16)),
+                 cv::Point(int(p1.x * 16), int(p1.y * 16)), cv::Scalar(k % 2 ? 255 : 0), 2,
+                 cv::LINE_AA, 4);
+      }
+      cv::GaussianBlur(img, img, cv::Size(0, 0), 0.8);
+      for (int d = 0; d < 2; ++d) {
+        for (const Ellipse& e : EllipseDetector(d == 0 ? off : EllipseParams{}).detect(img)) {
+          const bool hit = std::hypot(e.cx - c.x, e.cy - c.y) < 1.0 && std::fabs(e.a - r) < 2 &&
+                           std::fabs(e.b - r) < 2;
+          ++(hit ? found : false_pos)[d];
+        }
+      }
+    }
+  }
+  EXPECT_LE(found[0], 4);
+  EXPECT_GE(found[1], 10);
+  EXPECT_EQ(false_pos[0], 0);
+  EXPECT_LE(false_pos[1], 1);
+}
+
 TEST(EllipseDetector, APartialOutlineWithStrongEvidenceCounts) {
   // Discs with 55 % of their outline visible (the rest behind an object of the background's
   // grey): below the 60 % coverage, but fitted to a fraction of a pixel along their gradients.
@@ -341,17 +381,31 @@ TEST(EllipseDetector, SecondPassFindsSmallerThinRings) {
   for (const double theta : {0.0, 0.15}) {
     const Ellipse g = make_ellipse(160.3 + 3 * theta, 120.6, 20.0, 20.0 * 0.2588, theta);
     const cv::Mat img = render_oblique_pad(g, 170.0, unsigned(17 + 10 * theta + 170.0));
-    EllipseParams single;
+    // Single-segment arcs off: with them the first pass already finds this ring (next test).
+    EllipseParams both_passes;
+    both_passes.single_arc_min_px = 0;
+    EllipseParams single = both_passes;
     single.refine_upsample = 0;
     EXPECT_EQ(find_match(EllipseDetector(single).detect(img), g), nullptr) << theta;
     EllipseStats st;
-    const auto found = EllipseDetector().detect(img, &st);
+    const auto found = EllipseDetector(both_passes).detect(img, &st);
     EXPECT_GE(st.refine_regions, 1);
     const Ellipse* d = find_match(found, g);
     ASSERT_NE(d, nullptr) << theta;
     EXPECT_LT(std::hypot(d->cx - g.cx, d->cy - g.cy), 0.5) << theta;
     EXPECT_NEAR(d->b, g.b, 1.0) << theta;
     EXPECT_LT(angle_diff(d->theta, g.theta), 0.05) << theta;
+    // With single-segment arcs (the default), the first pass alone finds it: the ring's long
+    // sides are pieces of one segment each between the junctions with the H.
+    EllipseParams first_with_single;
+    first_with_single.refine_upsample = 0;
+    const std::vector<Ellipse> first = EllipseDetector(first_with_single).detect(img);
+    const Ellipse* f = find_match(first, g);
+    ASSERT_NE(f, nullptr) << theta;
+    // Measured: centre 0.26 / 0.06 px off, b 0.8 px long (the second pass's fit is closer).
+    EXPECT_LT(std::hypot(f->cx - g.cx, f->cy - g.cy), 0.5) << theta;
+    EXPECT_NEAR(f->b, g.b, 1.0) << theta;
+    EXPECT_LT(angle_diff(f->theta, g.theta), 0.05) << theta;
   }
 }
 
@@ -361,9 +415,11 @@ TEST(EllipseDetector, SecondPassFindsSmallerThinRings) {
 TEST(EllipseDetector, FirstAndSecondPassCallsGiveWhatDetectGives) {
   const Ellipse g = make_ellipse(160.3, 120.6, 20.0, 20.0 * 0.2588, 0.0);
   const cv::Mat img = render_oblique_pad(g, 170.0, 187u);
-  const std::vector<Ellipse> both = EllipseDetector().detect(img);
+  EllipseParams p;
+  p.single_arc_min_px = 0;  // with them the first pass finds this ring (previous test)
+  const std::vector<Ellipse> both = EllipseDetector(p).detect(img);
   ASSERT_NE(find_match(both, g), nullptr);
-  EllipseDetector det;
+  EllipseDetector det(p);
   EllipseStats st;
   const std::vector<Ellipse> first = det.detect_first_pass(img, &st);
   EXPECT_EQ(find_match(first, g), nullptr);
@@ -483,6 +539,13 @@ TEST(EllipseParams, Validate) {
   EXPECT_NE(p.validate(), "");
   p.refine_dark_band_scale = 1.0 / 0.92;
   EXPECT_EQ(p.validate(), "");
+  p = {};
+  p.single_arc_min_px = -1;
+  EXPECT_NE(p.validate(), "");
+  p.single_arc_min_px = 0;  // off
+  EXPECT_EQ(p.validate(), "");
+  p.single_arc_min_sagitta_px = 0;
+  EXPECT_NE(p.validate(), "");
 }
 
 }  // namespace

@@ -116,6 +116,11 @@ EllipseParams pad_ellipse_params() {
   p.refine_dark_loop_min_contrast = 12.0;  // the pad's ring: thin, dark, often motion-blurred
   // The ring's band 0.84-1.0 r: the outer edge over the band's middle.
   p.refine_dark_band_scale = 2.0 / (1.0 + landpad_design::kRingInner);
+  // Single-segment arcs off: `alight eval detect --n 1500` seeds 1 / 2 / 3, 5-8 px recall 88.3 /
+  // 90.4 / 85.7 % without, 89.9 / 90.4 / 85.7 % with them (all of it from the first pass), but
+  // `alight bench detect --frames 100` total 2.94-2.95 -> 3.07-3.11 ms (more arcs to group and
+  // candidates to match), past the 3 ms target.
+  p.single_arc_min_px = 0;
   return p;
 }
 

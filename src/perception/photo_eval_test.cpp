@@ -218,7 +218,7 @@ TEST(PhotoEval, OcclusionScenesAreDeterministicAndTheirVisibilityIsWhatIsDrawn) 
 
 // The loose completion round (EllipseParams::completion_loose_band) on the synthetic piles: it
 // joins outline pieces that the strict band missed (40 scenes: of the 179 outlines visible
-// >= 60 %, 121 found with it and 115 without; 12 false ones either way).
+// >= 60 %, 122 found with it and 118 without; 12 false ones either way).
 TEST(PhotoEval, TheLooseCompletionFindsBrokenOutlinesOfOcclusionScenes) {
   EllipseDetector strict{EllipseParams{}}, loose{loose_completion(EllipseParams{})};
   int found[2] = {}, false_pos[2] = {}, truth = 0;
@@ -238,6 +238,32 @@ TEST(PhotoEval, TheLooseCompletionFindsBrokenOutlinesOfOcclusionScenes) {
   }
   EXPECT_EQ(truth, 179);
   EXPECT_GE(found[1], found[0] + 4) << found[0] << " -> " << found[1];
+  EXPECT_LE(false_pos[1], false_pos[0] + 1) << false_pos[0] << " -> " << false_pos[1];
+}
+
+// Single-segment arcs (EllipseParams::single_arc_min_px) on the synthetic piles: where texture
+// breaks a large outline into pieces of one Douglas-Peucker segment each, those pieces still
+// count as arcs (40 scenes: of the 179 outlines visible >= 60 %, 118 found with them and 115
+// without; 12 false ones either way).
+TEST(PhotoEval, SingleSegmentArcsFindLargeOutlinesBrokenByTexture) {
+  EllipseParams off;
+  off.single_arc_min_px = 0;
+  EllipseDetector without{off}, with{EllipseParams{}};
+  int found[2] = {}, false_pos[2] = {};
+  for (unsigned seed = 1000; seed < 1040; ++seed) {
+    const OcclusionScene sc = occlusion_scene(seed);
+    for (int d = 0; d < 2; ++d) {
+      std::vector<int> f2t;
+      match_ellipses(sc.ellipses, (d == 0 ? without : with).detect(sc.image), 0.8, &f2t);
+      for (int t : f2t) {
+        if (t < 0)
+          ++false_pos[d];
+        else
+          found[d] += sc.visible[size_t(t)] >= 0.6;
+      }
+    }
+  }
+  EXPECT_GE(found[1], found[0] + 2) << found[0] << " -> " << found[1];
   EXPECT_LE(false_pos[1], false_pos[0] + 1) << false_pos[0] << " -> " << false_pos[1];
 }
 

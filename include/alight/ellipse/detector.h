@@ -27,6 +27,7 @@
 #include <opencv2/core/mat.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "alight/ellipse/contours.h"
@@ -52,6 +53,18 @@ struct EllipseParams {
                                        ///< (L: geometric mean of the two lengths), see detector.cpp
   double short_segment_px = 8;  ///< turns between two segments both shorter than this never split
   double max_length_ratio = 4;  ///< "length": split where neighbouring lengths differ by more
+  /// A piece of a single segment is a straight line to the paper, but on a large ellipse one
+  /// Douglas-Peucker segment spans 20-30 px (a chord of r = 60 px within eps = 1.5 px is up to
+  /// 27 px long), and where the outline meets texture its contour often breaks into such pieces.
+  /// A single segment at least this long whose points bulge from its chord like an arc (the
+  /// least-squares sagitta of a parabola through them at least single_arc_min_sagitta_px, its
+  /// RMS residual at most single_arc_max_rms_px) is an arc: turn 8 s / L, end tangents of the
+  /// circle through its ends. 0 = off. `alight eval ellipses --synthetic 200`: outlines visible
+  /// >= 90 / 60-90 / 40-60 % found 389 / 174 / 72 -> 396 / 187 / 72 (false 71 -> 72); photographs
+  /// opencv-doc 23 / 14 unchanged, held-out skimage 34 / 10 -> 35 / 10 (found / false). [px]
+  double single_arc_min_px = 12.0;
+  double single_arc_min_sagitta_px = 0.4;  ///< [px]
+  double single_arc_max_rms_px = 0.5;      ///< [px]
   // Step 5: grouping.
   double group_max_gap_px = 20.0;     ///< end point of one arc to start of the next [px]
   double group_max_turn_deg = 60.0;   ///< end tangent to start tangent across a gap [deg]
@@ -245,6 +258,8 @@ class EllipseDetector {
                std::span<const int> verts, std::span<const float> seg_len,
                std::span<const float> turn, int first, int last, bool closed);
   int arc_polarity(std::span<const cv::Point> raw, int i0, int i1) const;
+  std::optional<std::pair<cv::Point2f, cv::Point2f>> single_segment_arc(
+      std::span<const cv::Point2f> pts, int i0, int i1, float length, float& turn) const;
   /// Arcs of `polarity` lying within band x 1.5 inlier_px of e join group_.
   void complete_group(const Ellipse& e, int polarity, double band = 1.0);
   void group_and_fit(std::vector<Ellipse>& found, EllipseStats& st);
