@@ -16,6 +16,7 @@ struct EvalLandArgs {
   std::uint64_t seed = 1;
   std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   int threads = 2;
+  double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
   bool json = false, ground = false, verbose = false, no_slam = false, no_baseline = false;
 };
 
@@ -38,6 +39,8 @@ int run_eval_land(const EvalLandArgs& a) {
   if (!world) return fail(world.error());
   SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
   base.runner.use_slam = !a.no_slam;
+  base.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
+  if (auto e = base.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
   EvalLandParams p;
   p.runs = a.runs;
   p.seed = a.seed;
@@ -83,6 +86,7 @@ int run_eval_land(const EvalLandArgs& a) {
   if (a.json) {
     nlohmann::json j = {{"runs", s.runs},
                         {"envelope", to_string(*env)},
+                        {"camera_misalignment_std_deg", a.camera_misalignment_deg},
                         {"success_rate", round_to(s.success_rate, 4)},
                         {"landing_error_mean_m", round_to(s.landing_error_mean_m, 4)},
                         {"landing_error_std_m", round_to(s.landing_error_std_m, 4)},
@@ -127,6 +131,9 @@ int run_eval_land(const EvalLandArgs& a) {
   } else {
     fmt::print("alight eval land: {} runs, envelope {}, seeds {}..{}, {:.0f} s on {} threads\n", s.runs,
                to_string(*env), a.seed, a.seed + s.runs - 1, s.wall_s, a.threads);
+    if (a.camera_misalignment_deg > 0)
+      fmt::print("  cameras mounted off the nominal mount by {:.2f} deg (std per axis, per flight)\n",
+                 a.camera_misalignment_deg);
     fmt::print("  landed on the pad      {:.1f} %\n", 100.0 * s.success_rate);
     fmt::print("  landing error          mean {:.1f} cm, std {:.1f} cm, p95 {:.1f} cm, max {:.1f} cm"
                "   (paper: 15.7 +- 10.6 cm)\n",
@@ -184,6 +191,10 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
   cmd->add_option("--envelope", a->envelope, "paper, wide (0.8-3 m) or far (3-5 m, in the hall scene)")->capture_default_str();
   cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str();
+  cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
+                  "each camera mounted off its nominal mount by this much (std per axis, drawn per flight; the "
+                  "estimator assumes the nominal mount)")
+      ->capture_default_str();
   cmd->add_flag("--ground", a->ground, "start on the ground and take off (slower)");
   cmd->add_flag("--no-slam", a->no_slam, "fly without the monocular SLAM (navdata and pad sightings only)");
   cmd->add_flag("--no-baseline", a->no_baseline, "do not fly every seed a second time without the SLAM");

@@ -26,6 +26,7 @@ struct LandArgs {
   std::string drone = "sim", scene, start, report = "alight-report", envelope, record;
   std::uint64_t seed = 1;
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
+  double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
   bool search = false, json = false, no_report = false, quiet = false, no_slam = false;
 };
 
@@ -101,6 +102,8 @@ struct ReportWriter {
 
 int run_land(const LandArgs& a) {
   if (a.drone != "sim") {
+    if (a.camera_misalignment_deg != 0)
+      return fail("--camera-misalignment-deg: only for the simulator (a real drone's cameras are where they are)");
     if (a.drone.rfind("ardrone://", 0) == 0) return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
   }
@@ -117,6 +120,8 @@ int run_land(const LandArgs& a) {
   SimLandingConfig cfg = paper_setup(shared_scene, world->front, world->bottom, a.seed);
   if (envelope) cfg = eval_run_config(cfg, *envelope, a.seed, false, nullptr);  // one flight of `alight eval land`
   if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
+  cfg.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
+  if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
     cfg.sim.start.flight_state = FlightState::kHovering;
@@ -226,6 +231,10 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");
   cmd->add_option("--envelope", a->envelope,
                   "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
+  cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
+                  "simulator: each camera mounted off its nominal mount by this much (std per axis, drawn per "
+                  "seed; the estimator assumes the nominal mount)")
+      ->capture_default_str();
   cmd->add_flag("--search", a->search, "turn in place when the pad is not in view at the start");
   cmd->add_option("--record", a->record, "simulator: record the flight (navdata, frames, truth, commands) for `alight slam --recording`");
   cmd->add_flag("--no-slam", a->no_slam, "fly without the monocular SLAM (navdata and pad sightings only)");

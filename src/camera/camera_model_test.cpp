@@ -86,5 +86,23 @@ TEST(CameraMount, FrontLooksForwardBottomLooksDown) {
   EXPECT_NEAR(bottom.T_body_cam.linear().determinant(), 1.0, 1e-12);
 }
 
+TEST(CameraMount, AMisalignmentTurnsTheCameraAboutItsOwnAxes) {
+  ArdroneMountParams p;
+  p.front_misalignment_rad = {0.02, 0.0, 0.0};  // about camera x: the view tilts up
+  p.bottom_misalignment_rad = {0.0, 0.0, 0.03};  // about the optical axis: the image rolls
+  const auto front = ardrone_mount(CameraId::kFront, p);
+  const auto bottom = ardrone_mount(CameraId::kBottom, p);
+  const Eigen::Vector3d axis = front.T_body_cam.linear().col(2);
+  EXPECT_NEAR(axis.z(), std::sin(0.02), 1e-12);  // camera y is body -z: rotating z toward -y
+  EXPECT_NEAR(axis.x(), std::cos(0.02), 1e-12);
+  EXPECT_TRUE(bottom.T_body_cam.linear().col(2).isApprox(-Eigen::Vector3d::UnitZ()));
+  const Eigen::Vector3d right = bottom.T_body_cam.linear().col(0);
+  EXPECT_NEAR(std::acos(right.dot(-Eigen::Vector3d::UnitY())), 0.03, 1e-9);
+  // The positions do not move.
+  const Eigen::Vector3d nominal = ardrone_mount(CameraId::kFront).T_body_cam.translation();
+  EXPECT_TRUE(front.T_body_cam.translation().isApprox(nominal));
+  EXPECT_NEAR(front.T_body_cam.linear().determinant(), 1.0, 1e-12);
+}
+
 }  // namespace
 }  // namespace alight

@@ -21,6 +21,12 @@ CameraMount ardrone_mount(CameraId id, const ArdroneMountParams& p) {
     m.T_body_cam.linear() = R_body_cam;
     m.T_body_cam.translation() = Eigen::Vector3d(p.front_x_m - p.camera_spacing_m, 0.0, p.bottom_z_m);
   }
+  // The misalignment turns the camera about its own axes: applied on the camera side.
+  const Eigen::Vector3d& v =
+      id == CameraId::kFront ? p.front_misalignment_rad : p.bottom_misalignment_rad;
+  if (v.norm() > 0)
+    m.T_body_cam.linear() =
+        R_body_cam * Eigen::AngleAxisd(v.norm(), v.normalized()).toRotationMatrix();
   return m;
 }
 

@@ -11,6 +11,8 @@ std::string SensorParams::validate() const {
   if (!(navdata_rate_hz > 0 && sonar_rate_hz > 0 && camera_fps > 0)) return "sensor rates must be positive";
   if (navdata_delay_ms < 0 || video_delay_ms < 0 || command_delay_ms < 0 || camera_switch_ms < 0)
     return "delays must not be negative";
+  if (!(camera_misalignment_std_deg >= 0 && camera_misalignment_std_deg <= 10))
+    return "camera_misalignment_std_deg must be in [0, 10]";
   return {};
 }
 
@@ -35,6 +37,14 @@ Simulator::Simulator(SimParams params, CameraInfo front, CameraInfo bottom,
   velocity_bias_ = params_.sensors.velocity_bias_std_mps * Eigen::Vector2d(n01(rng_), n01(rng_));
   gyro_bias_radps_ = deg2rad(params_.sensors.gyro_bias_std_dps) * Eigen::Vector3d(n01(rng_), n01(rng_), n01(rng_));
   next_frame_ns_ = ms_to_ns(1000.0 / params_.sensors.camera_fps);
+  // The cameras' misalignment from a generator of its own, so that every other draw of a run
+  // stays what it was with the cameras mounted exactly.
+  std::mt19937_64 mount_rng(params_.seed ^ 0x6d6f756e74ull);
+  std::normal_distribution<double> mount_n01(0.0, 1.0);
+  const double sd = deg2rad(params_.sensors.camera_misalignment_std_deg);
+  for (Eigen::Vector3d* v :
+       {&params_.mount.front_misalignment_rad, &params_.mount.bottom_misalignment_rad})
+    for (int k = 0; k < 3; ++k) (*v)[k] += sd * mount_n01(mount_rng);
 }
 
 void Simulator::set_command(const DroneCommand& u) {

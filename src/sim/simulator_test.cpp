@@ -148,6 +148,48 @@ std::string log_of_run(std::uint64_t seed) {
   return log.str();
 }
 
+TEST(Simulator, CamerasAreMisalignedPerRunWithoutChangingTheOtherDraws) {
+  SimParams p = hovering_params(11);
+  const Eigen::Isometry3d nominal = make_sim(p)->T_world_cam(CameraId::kFront);
+  p.sensors.camera_misalignment_std_deg = 1.0;
+  const auto sim = make_sim(p);
+  double angle_sum = 0;
+  for (const CameraId id : {CameraId::kFront, CameraId::kBottom}) {
+    const Eigen::Isometry3d T = sim->T_world_cam(id);
+    const Eigen::Isometry3d T0 = make_sim(hovering_params(11))->T_world_cam(id);
+    EXPECT_TRUE(T.translation().isApprox(T0.translation()));
+    const double angle = Eigen::AngleAxisd(T0.linear().transpose() * T.linear()).angle();
+    EXPECT_GT(angle, 1e-4);                // turned off the nominal mount ...
+    EXPECT_LT(angle, deg2rad(5.0 * 1.7));  // ... by about |N(0, 1 deg)^3|, not more than 5 sigma
+    angle_sum += angle;
+  }
+  EXPECT_GT(angle_sum, 0);
+  // The same seed draws the same misalignment; another seed another.
+  const Eigen::Isometry3d T_front = sim->T_world_cam(CameraId::kFront);
+  EXPECT_TRUE(make_sim(p)->T_world_cam(CameraId::kFront).isApprox(T_front));
+  SimParams q = p;
+  q.seed = 12;
+  EXPECT_FALSE(make_sim(q)->T_world_cam(CameraId::kFront).linear().isApprox(
+      make_sim(hovering_params(12))->T_world_cam(CameraId::kFront).linear(), 1e-6));
+  EXPECT_FALSE(nominal.linear().isApprox(sim->T_world_cam(CameraId::kFront).linear(), 1e-6));
+  // Every other draw of the run is what it was: the same navdata, byte for byte.
+  auto navdata_of = [](const SimParams& sp) {
+    auto s = make_sim(sp);
+    std::ostringstream log;
+    log.precision(17);
+    for (int i = 0; i < 30; ++i) {
+      s->set_command({0.1, -0.2, 0.05, 0.1, false});
+      for (const auto& m : s->spin(ms_to_ns(30)).navdata)
+        log << m.t_capture_ns << ' ' << m.attitude_rad.yaw << ' '
+            << m.velocity_body_mps.transpose() << '\n';
+    }
+    return log.str();
+  };
+  EXPECT_EQ(navdata_of(p), navdata_of(hovering_params(11)));
+  p.sensors.camera_misalignment_std_deg = 11.0;
+  EXPECT_NE(p.sensors.validate(), "");
+}
+
 TEST(Simulator, SameSeedSameLogByteForByte) {
   const std::string a = log_of_run(42), b = log_of_run(42), c = log_of_run(43);
   EXPECT_EQ(a, b);

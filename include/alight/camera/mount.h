@@ -21,6 +21,13 @@ struct ArdroneMountParams {
   double front_z_m = 0.0;           ///< forward camera height above the centre
   double camera_spacing_m = 0.257;  ///< s: forward camera tip to bottom camera centre
   double bottom_z_m = -0.02;        ///< bottom camera height (below the centre)
+  /// Each camera's rotation away from its nominal mount, as a rotation vector in that camera's
+  /// own frame (x: the view tilts up or down, y: it turns left or right, z: the image rolls)
+  /// [rad]. Zero for the estimator, which assumes the nominal mount; the simulator draws one per
+  /// run (SensorParams::camera_misalignment_std_deg), as a real hull's cameras are not mounted
+  /// exactly.
+  Eigen::Vector3d front_misalignment_rad = Eigen::Vector3d::Zero();
+  Eigen::Vector3d bottom_misalignment_rad = Eigen::Vector3d::Zero();
 };
 
 CameraMount ardrone_mount(CameraId id, const ArdroneMountParams& p = {});

@@ -51,6 +51,9 @@ struct SensorParams {
   double velocity_noise_plain_mps = 0.15;  ///< ... and over plain ground
   double velocity_scale_error_std = 0.03;  ///< per-run scale error of the flow velocities
   double velocity_bias_std_mps = 0.01;     ///< per-run bias
+  /// Per-run misalignment of each camera against its nominal mount, per axis of the camera
+  /// (ArdroneMountParams::*_misalignment_rad), drawn on top of SimParams::mount's own [deg].
+  double camera_misalignment_std_deg = 0.0;
   double sonar_rate_hz = 25.0;
   double sonar_noise_m = 0.008;
   double sonar_min_m = 0.15;          ///< below this the sonar reads this value
