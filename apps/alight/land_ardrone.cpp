@@ -53,6 +53,10 @@ void print_loop_summary(const RunOutcome& out) {
              out.cycles, out.max_cycle_ms, out.max_cycle_cpu_ms, out.cycles_over_deadline, out.control_thread_nice);
   fmt::print("perception thread: {:.1f} ms per frame (median), slowest {:.1f} ms, {} frames dropped\n",
              out.perception_ms_median, out.perception_ms_max, out.perception_frames_dropped);
+  if (out.front_tilt_rad)
+    fmt::print("forward camera against its nominal mount, from the pad's normal: tilted {:+.2f} deg (up +), "
+               "rolled {:+.2f} deg\n",
+               rad2deg(out.front_tilt_rad->x()), rad2deg(out.front_tilt_rad->z()));
 }
 
 int run_land_ardrone(const LandArdroneArgs& a) {

@@ -16,6 +16,7 @@ MissionRunner::MissionRunner(Drone& drone, const CameraInfo& front, const Camera
     : drone_(drone),
       params_(std::move(params)),
       ekf_(params_.ekf),
+      front_tilt_(params_.front_tilt),
       mission_(params_.mission),
       front_(front, CameraId::kFront, params_.detector),
       bottom_(bottom, CameraId::kBottom, params_.detector) {
@@ -203,6 +204,7 @@ RunOutcome MissionRunner::run() {
       s.t_capture_ns = r.frame.t_capture_ns;
       s.camera = r.frame.camera;
       s.p_pad_in_cam = d.center_cam_m;
+      s.normal_cam = d.normal_cam;
       s.match_score = d.match_score;
       s.travel_distance_m = d.travel ? d.travel->travel_distance_m : 0.0;
       sightings.push_back(s);  // fused after the mission step (which may reset the landmark first)
@@ -225,7 +227,11 @@ RunOutcome MissionRunner::run() {
 
     if (mo.reset_pad_landmark) ekf_.reset_pad();
     for (const auto& s : sightings) {
-      const CameraMount mount = ardrone_mount(s.camera, params_.mission.mount);
+      CameraMount mount = ardrone_mount(s.camera, params_.mission.mount);
+      if (s.camera == CameraId::kFront) {
+        front_tilt_.add(s.normal_cam, rotation_from_rpy(attitude_at(s.t_capture_ns)), mount);
+        if (params_.correct_front_tilt) mount = front_tilt_.corrected(mount);
+      }
       ekf_.add_pad_observation(s.t_capture_ns, now, mount, s.p_pad_in_cam);
     }
     lap(prof.fuse_pad_ms);
@@ -286,6 +292,7 @@ RunOutcome MissionRunner::run() {
   out.travel_distance_m = mission_.confirmed_travel_distance_m();
   out.transitions = mission_.transitions();
   out.ekf_stats = ekf_.stats();
+  out.front_tilt_rad = front_tilt_.misalignment_rad();
   if (slam_) out.slam_stats = slam_->stats();
   return out;
 }

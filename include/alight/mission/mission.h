@@ -57,6 +57,8 @@ struct PadSighting {
   Eigen::Vector3d p_pad_in_cam = Eigen::Vector3d::Zero();  ///< m, camera frame
   double match_score = 0.0;
   double travel_distance_m = 0.0;  ///< eq. (18), forward camera only
+  /// The pad's unit normal (pad -> camera side), camera frame (MountTiltEstimator's input).
+  Eigen::Vector3d normal_cam = -Eigen::Vector3d::UnitZ();
 };
 
 struct MissionInputs {

@@ -11,6 +11,7 @@
 
 #include "alight/drone/drone.h"
 #include "alight/estimation/ekf.h"
+#include "alight/estimation/mount_tilt.h"
 #include "alight/mission/mission.h"
 #include "alight/perception/pad_detector.h"
 #include "alight/slam/slam.h"
@@ -33,6 +34,16 @@ struct RunnerParams {
   /// its absolute position in odom (Ekf::add_visual_position).
   bool slam_as_displacement = true;
   slam::SlamParams slam;
+  /// The forward camera's tilt against its nominal mount is estimated from the pad's normal
+  /// (MountTiltEstimator, RunOutcome::front_tilt_rad); with this, its pad sightings are also
+  /// fused through the corrected mount. Off: `alight eval land --envelope wide --runs 12 --seed
+  /// 1001 --camera-misalignment-deg 1` (session 15), navigation error 3.7 / 3.9 cm (SLAM /
+  /// navdata alone) uncorrected, 3.1-3.6 / 6.2-7.6 cm corrected (three variants: the running
+  /// median, a frozen estimate, a frozen estimate with the pad landmark restarted), and 3.2 / 4.9
+  /// cm with the cameras mounted exactly: the view's turn about the vertical, which the normal
+  /// cannot see, stays, and the flights without SLAM got worse for a reason not yet understood.
+  bool correct_front_tilt = false;
+  MountTiltParams front_tilt;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
   /// priority for the flight (granted to root or with CAP_SYS_NICE; refused, it keeps its own),
   /// so that other programs on the ground station do not delay a command. The perception worker
@@ -115,6 +126,9 @@ struct RunOutcome {
   int slam_frames = 0, slam_fused = 0, slam_lost = 0;
   double slam_max_ms = 0.0;
   slam::SlamStats slam_stats;
+  /// The forward camera's misalignment estimated from the pad (MountTiltEstimator: x tilt, z
+  /// roll, rad; y is not observable and 0); none before enough sightings.
+  std::optional<Eigen::Vector3d> front_tilt_rad;
   double duration_s() const { return ns_to_s(t_end_ns - t_start_ns); }
 };
 
@@ -149,6 +163,7 @@ class MissionRunner {
   Drone& drone_;
   RunnerParams params_;
   Ekf ekf_;
+  MountTiltEstimator front_tilt_;
   Mission mission_;
   PadDetector front_, bottom_;
   std::unique_ptr<slam::MonocularSlam> slam_;
