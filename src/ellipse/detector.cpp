@@ -1090,13 +1090,21 @@ void EllipseDetector::refine_small(const cv::Mat& src, const cv::Mat* point_map,
 // Step 7, dark bands (EllipseParams::refine_dark_band_scale), in two masks: the dark loops'
 // (the black-hat above its level), then with hysteresis (above half that level, the components
 // that hold a pixel of the first mask), which keeps a band whose arcs the blur thinned below the
-// level (a diagonal blur leaves a grazing ring's long sides faint and its ends strong). eval
-// detect --n 1500 seeds 1 / 2 / 3, 5-8 px recall: 87.8 / 87.8 / 83.6 % with the first mask alone,
-// 88.3 / 90.4 / 85.7 % with both (false frames 0 / 3 / 0); the second alone: 85.2 % on seed 3.
+// level (a diagonal blur leaves a grazing ring's long sides faint and its ends strong), then the
+// components of that mask dilated 3 x 3 (fitted to the hysteresis mask's own pixels: the blur
+// that thins a ring's sides to nothing leaves its two ends and the H's bars as pieces 1-2 px
+// apart). eval detect --n 1500 seeds 1 / 2 / 3, 5-8 px recall: 87.8 / 87.8 / 83.6 % with the
+// first mask alone, 88.3 / 90.4 / 85.7 % with the hysteresis (false frames 0 / 3 / 0; that mask
+// alone: 85.2 % on seed 3), 88.8 / 90.4 / 87.8 % with the joined pieces too (false frames the
+// same; session 15: about 1 ms more on the frames where the second pass runs, `eval detect --n
+// 400 --seed 3 --threads 1` median 5.8 -> 6.9 ms; the joined mask instead of the hysteresis one
+// gave 89.4 / 88.3 / 86.8 %).
 void EllipseDetector::dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found) {
-  fit_bands(dark_mask_, nullptr, point_map, found);
+  fit_bands(dark_mask_, nullptr, nullptr, point_map, found);
   cv::threshold(dark_bh_, dark_low_, 0.5 * dark_level_, 255, cv::THRESH_BINARY);
-  fit_bands(dark_low_, &dark_mask_, point_map, found);
+  fit_bands(dark_low_, &dark_mask_, nullptr, point_map, found);
+  cv::dilate(dark_low_, dark_joined_, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(3, 3)));
+  fit_bands(dark_joined_, &dark_mask_, &dark_low_, point_map, found);
 }
 
 // One mask's bands: each blob the size of a small ellipse (holding a pixel of `seeds` if given)
@@ -1105,8 +1113,8 @@ void EllipseDetector::dark_bands(const cv::Mat* point_map, std::vector<Ellipse>&
 // view joins to the ring's band, lie inside 0.7; an algebraic fit to the band's pixels themselves
 // comes out small, by about their radial spread squared over b: 4-9 % at b = 4-6 px). That
 // middle, scaled to the edge it stands for, is a detection unless an ellipse is known there.
-void EllipseDetector::fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* point_map,
-                                std::vector<Ellipse>& found) {
+void EllipseDetector::fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* pixels,
+                                const cv::Mat* point_map, std::vector<Ellipse>& found) {
   const EllipseParams& p = params_;
   const SmallExtents ext = small_extents(p.refine_max_b_px);
   constexpr double kRhoLo = 0.8, kRhoHi = 1.3;
@@ -1136,8 +1144,9 @@ void EllipseDetector::fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const
     pts.clear();
     for (int y = box.y; y < box.y + box.height; ++y) {
       const int* row = dark_labels_.ptr<int>(y);
+      const uint8_t* own = pixels ? pixels->ptr<uint8_t>(y) : nullptr;
       for (int x = box.x; x < box.x + box.width; ++x)
-        if (row[x] == l)
+        if (row[x] == l && (!own || own[x]))
           pts.push_back(point_map ? point_map->at<cv::Point2f>(y, x)
                                   : cv::Point2f(float(x), float(y)));
     }

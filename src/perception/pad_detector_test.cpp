@@ -162,8 +162,8 @@ TEST(PadDetectorSmall, FindsMotionBlurredSmallPadsByTheirDarkLoops) {
 
 // Issue 2's target in the small bin, recall >= 0.9, on these 15 pads: met since the dark bands
 // (refine_dark_band_scale; disabled as a known failure until then, at 11 of 15). On the eval's
-// sweep it is still short: `alight eval detect --n 1500` seeds 1 / 2 / 3, 5-8 px recall 88.3 /
-// 90.4 / 85.7 %. What remains there is mostly rings blurred by more than 3 px on which no
+// sweep it is still short: `alight eval detect --n 1500` seeds 1 / 2 / 3, 5-8 px recall 88.8 /
+// 90.4 / 87.8 %. What remains there is mostly rings blurred by more than 3 px on which no
 // variant of the ellipse stage finds an ellipse, even on the true region upsampled 2-3x
 // (`--diagnose-small`: 7 of 48 misses at views <= 80 deg), and some 20 that the matcher rejects
 // even on the true ring's ellipse. Tried before (not kept): relaxed Canny or validation in the

@@ -279,9 +279,10 @@ class EllipseDetector {
   cv::Point2f edge_normal(const cv::Point& q) const;
   /// Step 7's dark bands (EllipseParams::refine_dark_band_scale) into found.
   void dark_bands(const cv::Mat* point_map, std::vector<Ellipse>& found);
-  /// The bands of one mask (components holding a pixel of seeds, if given) into found.
-  void fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* point_map,
-                 std::vector<Ellipse>& found);
+  /// The bands of one mask (components holding a pixel of seeds, if given; fitted to their
+  /// pixels that are also set in `pixels`, if given) into found.
+  void fit_bands(const cv::Mat& mask, const cv::Mat* seeds, const cv::Mat* pixels,
+                 const cv::Mat* point_map, std::vector<Ellipse>& found);
   /// Up to n regions (input pixels) from pad-keyed proposals, not covered by regions.
   void propose_pad_blobs(const cv::Mat& src, int n, std::vector<cv::Rect>& regions);
   /// Steps 1-6 on gray into found_ (false for an image too small to hold an ellipse).
@@ -345,6 +346,7 @@ class EllipseDetector {
   cv::Mat roi_up_, roi_map_;
   double dark_level_ = 0;  ///< the dark loops' black-hat level (Otsu, at least the minimum)
   cv::Mat dark_low_;       ///< the black-hat above half that level
+  cv::Mat dark_joined_;    ///< dark_low_ dilated 3 x 3 (its pieces joined across 1-2 px)
   cv::Mat dark_bh_, dark_mask_, dark_labels_, dark_stats_,
       dark_centroids_;  ///< step 7's dark loops (scratch)
 };
