@@ -281,6 +281,8 @@ std::optional<std::pair<cv::Point2f, cv::Point2f>> EllipseDetector::single_segme
   const EllipseParams& p = params_;
   if (!(p.single_arc_min_px > 0) || length < p.single_arc_min_px) return std::nullopt;
   const int n = int(pts.size());
+  const int count = i1 - i0 + 1;
+  if (count < 8) return std::nullopt;
   const cv::Point2f a = pts[i0 % n];
   const cv::Point2f d = unit(pts[i1 % n] - a), nrm(-d.y, d.x);
   auto offset = [&](int i, double& basis) {
@@ -296,8 +298,7 @@ std::optional<std::pair<cv::Point2f, cv::Point2f>> EllipseDetector::single_segme
     sxy += basis * off;
     sxx += basis * basis;
   }
-  const int count = i1 - i0 + 1;
-  if (count < 8 || !(sxx > 0)) return std::nullopt;
+  if (!(sxx > 0)) return std::nullopt;
   const double sag = sxy / sxx;  // > 0: bulging toward nrm
   if (std::fabs(sag) < p.single_arc_min_sagitta_px) return std::nullopt;
   double sum_r2 = 0;

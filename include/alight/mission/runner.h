@@ -39,9 +39,10 @@ struct RunnerParams {
   /// fused through the corrected mount. Off: `alight eval land --envelope wide --runs 12 --seed
   /// 1001 --camera-misalignment-deg 1` (session 15), navigation error 3.7 / 3.9 cm (SLAM /
   /// navdata alone) uncorrected, 3.1-3.6 / 6.2-7.6 cm corrected (three variants: the running
-  /// median, a frozen estimate, a frozen estimate with the pad landmark restarted), and 3.2 / 4.9
-  /// cm with the cameras mounted exactly: the view's turn about the vertical, which the normal
-  /// cannot see, stays, and the flights without SLAM got worse for a reason not yet understood.
+  /// median, a frozen estimate, a frozen estimate with the pad landmark restarted); with the
+  /// cameras mounted exactly, 3.2 / 4.9 cm corrected against 3.1 / 3.9 cm. The view's turn about
+  /// the vertical, which the normal cannot see, stays, and why the flights without SLAM got worse
+  /// is not understood yet.
   bool correct_front_tilt = false;
   MountTiltParams front_tilt;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
