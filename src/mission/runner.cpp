@@ -230,7 +230,8 @@ RunOutcome MissionRunner::run() {
       CameraMount mount = ardrone_mount(s.camera, params_.mission.mount);
       if (s.camera == CameraId::kFront) {
         front_tilt_.add(s.normal_cam, rotation_from_rpy(attitude_at(s.t_capture_ns)), mount);
-        if (params_.correct_front_tilt) mount = front_tilt_.corrected(mount);
+        // With the SLAM only: its scale pairs use the pad sightings (see correct_front_tilt).
+        if (params_.correct_front_tilt && slam_) mount = front_tilt_.corrected(mount);
       }
       ekf_.add_pad_observation(s.t_capture_ns, now, mount, s.p_pad_in_cam);
     }

@@ -35,15 +35,18 @@ struct RunnerParams {
   bool slam_as_displacement = true;
   slam::SlamParams slam;
   /// The forward camera's tilt against its nominal mount is estimated from the pad's normal
-  /// (MountTiltEstimator, RunOutcome::front_tilt_rad); with this, its pad sightings are also
-  /// fused through the corrected mount. Off: `alight eval land --envelope wide --runs 12 --seed
-  /// 1001 --camera-misalignment-deg 1` (session 15), navigation error 3.7 / 3.9 cm (SLAM /
-  /// navdata alone) uncorrected, 3.1-3.6 / 6.2-7.6 cm corrected (three variants: the running
-  /// median, a frozen estimate, a frozen estimate with the pad landmark restarted); with the
-  /// cameras mounted exactly, 3.2 / 4.9 cm corrected against 3.1 / 3.9 cm. The view's turn about
-  /// the vertical, which the normal cannot see, stays, and why the flights without SLAM got worse
-  /// is not understood yet.
-  bool correct_front_tilt = false;
+  /// (MountTiltEstimator, RunOutcome::front_tilt_rad); with this, and the SLAM on, its pad
+  /// sightings are also fused through the corrected mount, and so reach the SLAM's scale pairs
+  /// corrected. `alight eval land --envelope wide --runs 12 --seed 1001` (session 15), SLAM
+  /// flights, navigation error / the SLAM's own scale error, uncorrected -> corrected:
+  /// - the forward camera turned by (1, 0, -1) deg (tilt, turn, roll): 4.5 cm / 6.8 % -> 3.5 cm /
+  ///   2.4 % (the true mount instead of the estimate: 4.1 cm / 5.1 %);
+  /// - `--camera-misalignment-deg 1` (random, with turns the normal cannot see): 3.7 cm / 6.0 % ->
+  ///   3.6 cm / 2.1 %;
+  /// - mounted exactly: 3.1 cm / 2.3 % -> 3.2 cm / 3.2 % (the estimate errs by up to 0.5 deg).
+  /// Without the SLAM it made the navigation worse (3.9 -> 4.9 cm mounted exactly, 5.1 -> 5.0 cm
+  /// at (1, 0, -1) deg where the true mount gives 4.0 cm), so it applies to SLAM flights only.
+  bool correct_front_tilt = true;
   MountTiltParams front_tilt;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
   /// priority for the flight (granted to root or with CAP_SYS_NICE; refused, it keeps its own),
