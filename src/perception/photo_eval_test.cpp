@@ -216,26 +216,36 @@ TEST(PhotoEval, OcclusionScenesAreDeterministicAndTheirVisibilityIsWhatIsDrawn) 
   EXPECT_GE(scenes_with_hidden_outlines, 10);  // the scenes do test partial outlines
 }
 
+// Two detectors on the synthetic piles of seeds 1000-1039 (IoU >= 0.8): per detector, the
+// outlines visible >= 60 % found and the false ellipses; and how many such outlines there are.
+struct PileCounts {
+  int truth = 0, found[2] = {}, false_pos[2] = {};
+};
+PileCounts count_on_piles(EllipseDetector& first, EllipseDetector& second) {
+  PileCounts c;
+  for (unsigned seed = 1000; seed < 1040; ++seed) {
+    const OcclusionScene sc = occlusion_scene(seed);
+    for (double v : sc.visible) c.truth += v >= 0.6;
+    for (int d = 0; d < 2; ++d) {
+      std::vector<int> f2t;
+      match_ellipses(sc.ellipses, (d == 0 ? first : second).detect(sc.image), 0.8, &f2t);
+      for (int t : f2t) {
+        if (t < 0)
+          ++c.false_pos[d];
+        else
+          c.found[d] += sc.visible[size_t(t)] >= 0.6;
+      }
+    }
+  }
+  return c;
+}
+
 // The loose completion round (EllipseParams::completion_loose_band) on the synthetic piles: it
 // joins outline pieces that the strict band missed (40 scenes: of the 179 outlines visible
 // >= 60 %, 122 found with it and 118 without; 12 false ones either way).
 TEST(PhotoEval, TheLooseCompletionFindsBrokenOutlinesOfOcclusionScenes) {
   EllipseDetector strict{EllipseParams{}}, loose{loose_completion(EllipseParams{})};
-  int found[2] = {}, false_pos[2] = {}, truth = 0;
-  for (unsigned seed = 1000; seed < 1040; ++seed) {
-    const OcclusionScene sc = occlusion_scene(seed);
-    for (double v : sc.visible) truth += v >= 0.6;
-    for (int d = 0; d < 2; ++d) {
-      std::vector<int> f2t;
-      match_ellipses(sc.ellipses, (d == 0 ? strict : loose).detect(sc.image), 0.8, &f2t);
-      for (int t : f2t) {
-        if (t < 0)
-          ++false_pos[d];
-        else
-          found[d] += sc.visible[size_t(t)] >= 0.6;
-      }
-    }
-  }
+  const auto [truth, found, false_pos] = count_on_piles(strict, loose);
   EXPECT_EQ(truth, 179);
   EXPECT_GE(found[1], found[0] + 4) << found[0] << " -> " << found[1];
   EXPECT_LE(false_pos[1], false_pos[0] + 1) << false_pos[0] << " -> " << false_pos[1];
@@ -249,20 +259,7 @@ TEST(PhotoEval, SingleSegmentArcsFindLargeOutlinesBrokenByTexture) {
   EllipseParams off;
   off.single_arc_min_px = 0;
   EllipseDetector without{off}, with{EllipseParams{}};
-  int found[2] = {}, false_pos[2] = {};
-  for (unsigned seed = 1000; seed < 1040; ++seed) {
-    const OcclusionScene sc = occlusion_scene(seed);
-    for (int d = 0; d < 2; ++d) {
-      std::vector<int> f2t;
-      match_ellipses(sc.ellipses, (d == 0 ? without : with).detect(sc.image), 0.8, &f2t);
-      for (int t : f2t) {
-        if (t < 0)
-          ++false_pos[d];
-        else
-          found[d] += sc.visible[size_t(t)] >= 0.6;
-      }
-    }
-  }
+  const auto [truth, found, false_pos] = count_on_piles(without, with);
   EXPECT_GE(found[1], found[0] + 2) << found[0] << " -> " << found[1];
   EXPECT_LE(false_pos[1], false_pos[0] + 1) << false_pos[0] << " -> " << false_pos[1];
 }
