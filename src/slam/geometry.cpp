@@ -2,6 +2,8 @@
 
 #include <Eigen/SVD>
 #include <algorithm>
+#include <ceres/ceres.h>
+#include <ceres/rotation.h>
 #include <cmath>
 #include <limits>
 #include <opencv2/calib3d.hpp>
@@ -40,8 +42,90 @@ double reprojection_error_px(const Eigen::Isometry3d& T_cam_map, const Eigen::Ve
   return f_px * (pc.head<2>() / pc.z() - xn).norm();
 }
 
+namespace {
+// The Sampson distance (pixels) of one correspondence under E = [t]x R, R = exp(w) R_prior.
+struct SampsonCost {
+  SampsonCost(const Eigen::Vector2d& x0, const Eigen::Vector2d& x1, const Eigen::Matrix3d& R_prior, double f_px)
+      : x1_(x1), R_prior_(R_prior), f_px_(f_px) {
+    rx0_ = R_prior * Eigen::Vector3d(x0.x(), x0.y(), 1.0);
+  }
+  template <typename T>
+  bool operator()(const T* w, const T* t, T* residual) const {
+    const T y[3] = {T(rx0_.x()), T(rx0_.y()), T(rx0_.z())};
+    T r[3];  // R x0
+    ceres::AngleAxisRotatePoint(w, y, r);
+    const T e0[3] = {t[1] * r[2] - t[2] * r[1], t[2] * r[0] - t[0] * r[2], t[0] * r[1] - t[1] * r[0]};  // E x0
+    const T x1[3] = {T(x1_.x()), T(x1_.y()), T(1.0)};
+    const T num = x1[0] * e0[0] + x1[1] * e0[1] + e0[2];
+    // E^T x1 = R^T (x1 x t) = R_prior^T exp(-w) (x1 x t)
+    const T c[3] = {x1[1] * t[2] - x1[2] * t[1], x1[2] * t[0] - x1[0] * t[2], x1[0] * t[1] - x1[1] * t[0]};
+    const T mw[3] = {-w[0], -w[1], -w[2]};
+    T q[3];
+    ceres::AngleAxisRotatePoint(mw, c, q);
+    T e1[2];
+    for (int i = 0; i < 2; ++i) e1[i] = T(R_prior_(0, i)) * q[0] + T(R_prior_(1, i)) * q[1] + T(R_prior_(2, i)) * q[2];
+    const T den = e0[0] * e0[0] + e0[1] * e0[1] + e1[0] * e1[0] + e1[1] * e1[1];
+    residual[0] = T(f_px_) * num / sqrt(den + T(1e-18));
+    return true;
+  }
+  Eigen::Vector3d rx0_;
+  Eigen::Vector2d x1_;
+  Eigen::Matrix3d R_prior_;
+  double f_px_;
+};
+
+struct RotationPriorCost {
+  explicit RotationPriorCost(double inv_std) : inv_std_(inv_std) {}
+  template <typename T>
+  bool operator()(const T* w, T* residual) const {
+    for (int i = 0; i < 3; ++i) residual[i] = T(inv_std_) * w[i];
+    return true;
+  }
+  double inv_std_;
+};
+}  // namespace
+
+bool refine_two_view(const std::vector<Eigen::Vector2d>& xn0, const std::vector<Eigen::Vector2d>& xn1,
+                     const std::vector<bool>& use, const Eigen::Matrix3d& R_prior, double prior_std_rad,
+                     double f_px, double huber_px, Eigen::Matrix3d& R, Eigen::Vector3d& t) {
+  // The unknown rotation as exp(w) R_prior, started at R.
+  const Eigen::AngleAxisd start(R * R_prior.transpose());
+  const Eigen::Vector3d w0 = start.angle() * start.axis(), t0 = t.normalized();
+  double w[3] = {w0.x(), w0.y(), w0.z()};
+  double tv[3] = {t0.x(), t0.y(), t0.z()};
+  ceres::Problem problem;
+  int n = 0;
+  for (std::size_t i = 0; i < xn0.size() && i < xn1.size(); ++i) {
+    if (!use[i]) continue;
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampsonCost, 1, 3, 3>(
+                                 new SampsonCost(xn0[i], xn1[i], R_prior, f_px)),
+                             new ceres::HuberLoss(huber_px), w, tv);
+    ++n;
+  }
+  if (n < 5 || !(prior_std_rad > 0)) return false;
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 3>(
+                               new RotationPriorCost(1.0 / prior_std_rad)),
+                           nullptr, w);
+  problem.SetManifold(tv, new ceres::SphereManifold<3>());
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = 30;
+  options.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  if (!summary.IsSolutionUsable()) return false;
+  const Eigen::Vector3d wv = Eigen::Map<const Eigen::Vector3d>(w);
+  const double angle = wv.norm();
+  const Eigen::Matrix3d dR = angle > 1e-15 ? Eigen::AngleAxisd(angle, wv / angle).toRotationMatrix()
+                                           : Eigen::Matrix3d::Identity();
+  R = dR * R_prior;
+  t = Eigen::Map<const Eigen::Vector3d>(tv).normalized();
+  return true;
+}
+
 TwoViewResult two_view_initialize(const std::vector<Eigen::Vector2d>& xn0, const std::vector<Eigen::Vector2d>& xn1,
-                                  const TwoViewParams& params, const std::optional<Eigen::Vector3d>& t_hint_c0) {
+                                  const TwoViewParams& params, const std::optional<Eigen::Vector3d>& t_hint_c0,
+                                  const std::optional<Eigen::Matrix3d>& R_hint_c1_c0) {
   TwoViewResult r;
   const std::size_t n = xn0.size();
   r.points_c0.assign(n, std::nullopt);
@@ -74,6 +158,12 @@ TwoViewResult two_view_initialize(const std::vector<Eigen::Vector2d>& xn0, const
     return r;
   }
   t.normalize();
+  if (R_hint_c1_c0 && params.rotation_prior_std_deg > 0) {
+    std::vector<bool> use(n);
+    for (std::size_t i = 0; i < n; ++i) use[i] = mask.at<uchar>(static_cast<int>(i)) != 0;
+    refine_two_view(xn0, xn1, use, *R_hint_c1_c0, params.rotation_prior_std_deg * 3.14159265358979 / 180.0,
+                    params.f_px, params.sampson_huber_px, R, t);
+  }
   r.T_c1_c0.linear() = R;
   r.T_c1_c0.translation() = t;
   if (t_hint_c0 && t_hint_c0->norm() > 1e-9) {

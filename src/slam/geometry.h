@@ -30,6 +30,14 @@ struct TwoViewParams {
   /// If the camera's motion direction is known (map = view 0 frame), the essential matrix's
   /// translation must lie within this angle of it.
   double max_hint_angle_deg = 45.0;
+  /// Std (deg) of the relative rotation measured by the IMU (R_hint_c1_c0), per axis: the
+  /// essential matrix's pose is refined under it as a prior. Forward motion seen through a
+  /// narrow view confounds a small rotation with a sideways translation: on the simulator's
+  /// approach flights the essential matrix alone put the rotation up to 2 deg and the direction
+  /// of motion up to 25 deg off (1.6 deg of parallax), where the navdata attitude is good to a
+  /// few tenths of a degree.
+  double rotation_prior_std_deg = 0.4;
+  double sampson_huber_px = 1.0;  ///< robust loss of that refinement (Sampson distance), pixels
 };
 
 struct TwoViewResult {
@@ -42,11 +50,21 @@ struct TwoViewResult {
 };
 
 /// Map initialisation from two views: essential matrix (5-point RANSAC), the pose among its four
-/// decompositions with the most points in front, triangulation with cheirality, reprojection
-/// and parallax checks. t_hint_c0: the camera's displacement direction in view 0's frame.
+/// decompositions with the most points in front, refined (if R_hint_c1_c0 is given) by the
+/// Sampson distances of its inliers with the measured rotation as a prior, then triangulation
+/// with cheirality, reprojection and parallax checks. t_hint_c0: the camera's displacement
+/// direction in view 0's frame; R_hint_c1_c0: the rotation from view 0's camera axes to view 1's.
 TwoViewResult two_view_initialize(const std::vector<Eigen::Vector2d>& xn0, const std::vector<Eigen::Vector2d>& xn1,
                                   const TwoViewParams& params,
-                                  const std::optional<Eigen::Vector3d>& t_hint_c0 = std::nullopt);
+                                  const std::optional<Eigen::Vector3d>& t_hint_c0 = std::nullopt,
+                                  const std::optional<Eigen::Matrix3d>& R_hint_c1_c0 = std::nullopt);
+
+/// The two-view pose (R, t with |t| = 1: x1 ~ R x0 + t depth-free) that minimises the robust
+/// Sampson distances of the correspondences `use` plus the rotation's deviation from R_prior
+/// over prior_std_rad, starting from (R, t). Returns false if the solver failed (R, t unchanged).
+bool refine_two_view(const std::vector<Eigen::Vector2d>& xn0, const std::vector<Eigen::Vector2d>& xn1,
+                     const std::vector<bool>& use, const Eigen::Matrix3d& R_prior, double prior_std_rad,
+                     double f_px, double huber_px, Eigen::Matrix3d& R, Eigen::Vector3d& t);
 
 struct PoseRefineResult {
   Eigen::Isometry3d T_cam_map = Eigen::Isometry3d::Identity();

@@ -76,6 +76,55 @@ TEST(TwoView, RecoversTheTakeoffClimbGeometry) {
   EXPECT_FALSE(two_view_initialize(x0, x1, params, Eigen::Vector3d(c1_in_c0.x(), -c1_in_c0.y(), c1_in_c0.z())).ok);
 }
 
+TEST(TwoView, TheMeasuredRotationResolvesForwardMotionTowardAWall) {
+  // GIVEN a camera flying 0.25 m forward while pitching 3 deg, toward points 3.5-4.5 m deep that
+  // fill a narrow view (nearly a plane at one depth: a small rotation and a sideways translation
+  // move them alike), 0.7 px of noise
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> ux(-1.6, 1.6), uy(-0.8, 0.8), uz(3.5, 4.5);
+  std::vector<Eigen::Vector3d> pts(120);
+  for (auto& p : pts) p = {ux(rng), uy(rng), uz(rng)};
+  const Eigen::Isometry3d T_c1_c0 = pose({3.0, 0.4, -0.3}, Eigen::Vector3d(0.0, 0.02, -0.25));
+  std::vector<Eigen::Vector2d> x0, x1;
+  for (const auto& p : pts) {
+    x0.push_back(observe(Eigen::Isometry3d::Identity(), p, 0.7, rng));
+    x1.push_back(observe(T_c1_c0, p, 0.7, rng));
+  }
+  TwoViewParams params;
+  params.f_px = kF;
+  params.min_parallax_deg = 0.5;
+  params.min_points = 30;
+  const Eigen::Vector3d c1_in_c0 = -(T_c1_c0.linear().transpose() * T_c1_c0.translation());
+  const auto errors = [&](const TwoViewResult& r) {
+    const double rot = angle_deg(r.T_c1_c0.linear() * T_c1_c0.linear().transpose());
+    const double dir =
+        std::acos(std::clamp(r.T_c1_c0.translation().dot(T_c1_c0.translation().normalized()), -1.0, 1.0)) * 180 / M_PI;
+    return std::pair{rot, dir};
+  };
+  const TwoViewResult without = two_view_initialize(x0, x1, params, c1_in_c0);
+  ASSERT_TRUE(without.ok) << without.reason;
+  const auto [rot_without, dir_without] = errors(without);
+  // WHEN initialising with the IMU's rotation under a tight prior
+  TwoViewParams tight = params;
+  tight.rotation_prior_std_deg = 0.05;
+  const TwoViewResult exact = two_view_initialize(x0, x1, tight, c1_in_c0, T_c1_c0.linear());
+  // THEN the rotation is the IMU's and the direction of motion follows within a few degrees,
+  // where the essential matrix alone errs by about a degree and its direction by far more
+  ASSERT_TRUE(exact.ok) << exact.reason;
+  const auto [rot_exact, dir_exact] = errors(exact);
+  EXPECT_LT(rot_exact, 0.1);
+  EXPECT_LT(dir_exact, 3.0);
+  EXPECT_GT(dir_without, 8.0) << "the scene is not the near-degenerate case this test is about";
+  // AND with the IMU's rotation 0.3 deg off under the default prior, both errors are still below
+  // the essential matrix's own
+  const Eigen::Matrix3d R_imu = Eigen::AngleAxisd(0.3 * M_PI / 180, Eigen::Vector3d(1, 1, 0).normalized()) * T_c1_c0.linear();
+  const TwoViewResult off = two_view_initialize(x0, x1, params, c1_in_c0, R_imu);
+  ASSERT_TRUE(off.ok) << off.reason;
+  const auto [rot_off, dir_off] = errors(off);
+  EXPECT_LT(rot_off, rot_without);
+  EXPECT_LT(dir_off, dir_without);
+}
+
 TEST(TwoView, PureRotationIsRefused) {
   const auto pts = scene_points(150, 3);
   const Eigen::Isometry3d T = pose({0.0, 4.0, 0.0}, Eigen::Vector3d::Zero());

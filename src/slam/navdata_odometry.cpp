@@ -98,6 +98,25 @@ std::optional<double> NavdataOdometry::smoothed_height(TimeNs t_ns, double half_
   return (stt * sz - st * stz) / det;
 }
 
+std::optional<EulerRpy> NavdataOdometry::smoothed_attitude(TimeNs t_ns, double half_window_s) const {
+  const auto centre = at(t_ns);
+  if (!centre) return std::nullopt;
+  const TimeNs hw = s_to_ns(half_window_s);
+  double roll = 0, pitch = 0, dyaw = 0;
+  int n = 0, before = 0, after = 0;
+  for (const auto& s : history_) {
+    if (s.t_ns < t_ns - hw || s.t_ns > t_ns + hw) continue;
+    roll += s.attitude_rad.roll;
+    pitch += s.attitude_rad.pitch;
+    dyaw += wrap_angle(s.attitude_rad.yaw - centre->attitude_rad.yaw);
+    ++n;
+    before += s.t_ns < t_ns ? 1 : 0;
+    after += s.t_ns > t_ns ? 1 : 0;
+  }
+  if (before == 0 || after == 0) return centre->attitude_rad;
+  return EulerRpy{roll / n, pitch / n, wrap_angle(centre->attitude_rad.yaw + dyaw / n)};
+}
+
 std::optional<OdometrySample> NavdataOdometry::at(TimeNs t_ns) const {
   if (!started_ || history_.empty()) return std::nullopt;
   if (t_ns <= history_.front().t_ns) return history_.front();

@@ -4,6 +4,7 @@
 
 #include <random>
 
+#include "alight/core/rotation.h"
 #include "alight/slam/navdata_odometry.h"
 #include "alight/slam/scale_estimator.h"
 
@@ -151,6 +152,43 @@ TEST(NavdataOdometry, SonarStepOverTheBoxKeepsTheHeight) {
   }
   EXPECT_EQ(climb.latest().ground_jumps, 0);
   EXPECT_NEAR(climb.latest().p_odom_m.z(), 1.5, 1e-6);
+}
+
+TEST(NavdataOdometry, SmoothedAttitudeAveragesTheNoiseOfASteadyTurn) {
+  // GIVEN 2 s at 200 Hz of a steady turn (yaw 20 deg/s, pitch 5 deg/s) with 0.15 deg of white
+  // noise on every angle, as the simulator's navdata has
+  NavdataOdometry odo;
+  NavdataMessage m;
+  m.flight_state = FlightState::kHovering;
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, deg2rad(0.15));
+  const auto truth = [](double t) { return EulerRpy{0.01, deg2rad(5.0) * t, deg2rad(20.0) * t}; };
+  for (int i = 0; i <= 400; ++i) {
+    const double t = 0.005 * i;
+    m.t_capture_ns = s_to_ns(t);
+    const EulerRpy a = truth(t);
+    m.attitude_rad = {a.roll + noise(rng), a.pitch + noise(rng), a.yaw + noise(rng)};
+    odo.add(m);
+  }
+  // WHEN the attitude is read at 20 times, interpolated and averaged over +- 40 ms
+  double sq_at = 0, sq_smoothed = 0;
+  for (int k = 0; k < 20; ++k) {
+    const TimeNs t = ms_to_ns(300.0 + 70.0 * k + 2.5);
+    const EulerRpy want = truth(ns_to_s(t));
+    const auto at = odo.at(t);
+    const auto smoothed = odo.smoothed_attitude(t, 0.04);
+    ASSERT_TRUE(at && smoothed);
+    // (yaw relative to the first sample, which had its own noise: compare pitch and roll)
+    sq_at += std::pow(at->attitude_rad.pitch - want.pitch, 2) + std::pow(at->attitude_rad.roll - want.roll, 2);
+    sq_smoothed += std::pow(smoothed->pitch - want.pitch, 2) + std::pow(smoothed->roll - want.roll, 2);
+  }
+  // THEN the average is unbiased by the turn and its noise about sqrt(17) times smaller
+  EXPECT_LT(rad2deg(std::sqrt(sq_smoothed / 40)), 0.06);
+  EXPECT_LT(std::sqrt(sq_smoothed), 0.5 * std::sqrt(sq_at));
+  // AND without samples on both sides it falls back to the interpolated attitude
+  const auto end = odo.smoothed_attitude(s_to_ns(2.0), 0.04);
+  ASSERT_TRUE(end);
+  EXPECT_DOUBLE_EQ(end->pitch, odo.at(s_to_ns(2.0))->attitude_rad.pitch);
 }
 
 TEST(ScaleEstimator, RecencyWeightFollowsADriftingMapScale) {

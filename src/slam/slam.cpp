@@ -47,6 +47,9 @@ std::string SlamParams::validate() const {
     return "slam: displacement_std_base_m must be positive, displacement_std_rel and displacement_interval_s >= 0";
   if (anchor_max_tries < 0 || !(anchor_max_shift_m > 0) || !(anchor_max_rotation_deg > 0))
     return "slam: anchor_max_tries >= 0, anchor_max_shift_m and anchor_max_rotation_deg > 0";
+  if (!(init_rotation_prior_std_deg >= 0) || !(init_max_hint_angle_deg > 0 && init_max_hint_angle_deg <= 180) ||
+      !(init_attitude_half_window_s >= 0))
+    return "slam: init_rotation_prior_std_deg and init_attitude_half_window_s must be >= 0, init_max_hint_angle_deg in (0, 180]";
   if (premap_landpad_frames < 0 || !(premap_landpad_interval_s >= 0))
     return "slam: premap_landpad_frames and premap_landpad_interval_s must be >= 0";
   return scale.validate();
@@ -558,16 +561,33 @@ struct MonocularSlam::Impl {
     tv.f_px = f_px;
     tv.min_points = p.init_min_points;
     tv.min_parallax_deg = p.min_triangulation_deg;
+    tv.rotation_prior_std_deg = p.init_rotation_prior_std_deg;
+    tv.max_hint_angle_deg = p.init_max_hint_angle_deg;
     const Eigen::Vector3d hint_c0 = ref->T_odom_cam.linear().transpose() * move_odom;
-    const TwoViewResult res = two_view_initialize(xn0, xn1, tv, hint_c0);
+    // The navdata's rotation between the two views (camera 0 axes -> camera 1 axes), from the
+    // attitude averaged around each view's capture time.
+    const auto R_odom_cam_at = [&](TimeNs t, const Eigen::Matrix3d& fallback) -> Eigen::Matrix3d {
+      if (!(p.init_attitude_half_window_s > 0)) return fallback;
+      const auto a = odometry.smoothed_attitude(t, p.init_attitude_half_window_s);
+      return a ? Eigen::Matrix3d(rotation_from_rpy(*a) * mount.T_body_cam.linear()) : fallback;
+    };
+    const Eigen::Matrix3d R_hint_c1_c0 = R_odom_cam_at(t_ns, T_odom_cam.linear()).transpose() *
+                                         R_odom_cam_at(ref->t_ns, ref->T_odom_cam.linear());
+    const TwoViewResult res = two_view_initialize(xn0, xn1, tv, hint_c0, R_hint_c1_c0);
     if (!res.ok) {
       if (++ref->attempts > 8) start_reference(grey, t_ns, T_odom_body);
       return false;
     }
-    if (p.debug_log)
-      std::fprintf(stderr, "dbg init: ref t=%.3f now t=%.3f baseline %.4f m (odom move %.4f %.4f %.4f), %d points, parallax %.2f deg\n",
+    if (p.debug_log) {
+      const double rot_err = Eigen::AngleAxisd(res.T_c1_c0.linear() * R_hint_c1_c0.transpose()).angle();
+      const Eigen::Vector3d c1 = -(res.T_c1_c0.linear().transpose() * res.T_c1_c0.translation());
+      const double t_err = std::acos(std::clamp(c1.normalized().dot(hint_c0.normalized()), -1.0, 1.0));
+      std::fprintf(stderr, "dbg init: ref t=%.3f now t=%.3f baseline %.4f m (odom move %.4f %.4f %.4f), %d points, parallax %.2f deg, rotation off navdata %.2f deg (turned %.2f deg, navdata %.2f), direction off navdata %.2f deg\n",
                    ns_to_s(ref->t_ns), ns_to_s(t_ns), baseline, move_odom.x(), move_odom.y(), move_odom.z(),
-                   res.triangulated, res.median_parallax_deg);
+                   res.triangulated, res.median_parallax_deg, rot_err * 180 / 3.14159265,
+                   Eigen::AngleAxisd(res.T_c1_c0.linear()).angle() * 180 / 3.14159265, Eigen::AngleAxisd(R_hint_c1_c0).angle() * 180 / 3.14159265,
+                   t_err * 180 / 3.14159265);
+    }
     create_map(grey, t_ns, res, xn0, baseline);
     return true;
   }

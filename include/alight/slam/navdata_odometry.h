@@ -44,6 +44,11 @@ class NavdataOdometry {
   const OdometrySample& latest() const { return latest_; }
   /// The state at t, interpolated between samples (held at the ends); nullopt before start.
   std::optional<OdometrySample> at(TimeNs t_ns) const;
+  /// The attitude at t averaged over the samples within +- half_window_s (the yaw through its
+  /// differences from the sample nearest t): a symmetric window leaves a steady turn unbiased and
+  /// averages the per-sample noise out. At(t)'s attitude if the window holds no sample on either
+  /// side of t; nullopt before start.
+  std::optional<EulerRpy> smoothed_attitude(TimeNs t_ns, double half_window_s) const;
   /// The body height at t from a straight line fitted to the sonar heights (range plus the
   /// ground below) within t +- half_window_s: the sonar's noise averaged, for the scale
   /// estimator. nullopt unless there are valid readings on both sides of t (>= 2 each) and no

@@ -76,6 +76,22 @@ struct SlamParams {
   double init_min_parallax_px = 20.0;  ///< median feature displacement between them, pixels
   int init_min_points = 60;            ///< triangulated points needed
   double init_max_wait_s = 2.5;        ///< a reference view older than this is replaced
+  /// The essential matrix's pose is refined under the navdata's rotation between the two views
+  /// as a prior of this std (deg; 0: off), and its direction of motion must lie within
+  /// init_max_hint_angle_deg of the navdata's (else the next frames try again). Flying forward
+  /// toward walls a few metres away, a small rotation and a sideways translation look alike: the
+  /// essential matrix alone put the paper set-up's seed 1 rotation 2 deg and its direction of
+  /// motion 25 deg off, and that map's trajectory error was 37 cm. alight slam on paper 1-3 and
+  /// wide 1001-1008, 1011 (ATE mean / flights within 3 cm / local scale error mean): 7.4 cm / 4 of
+  /// 12 / 3.9 % without either; the prior alone (0.4 deg) 7.1 cm / 6 / 3.0 %; the 12 deg limit
+  /// alone 4.6 cm / 5 / 3.5 %; both 3.9 cm / 7 / 2.6 %.
+  double init_rotation_prior_std_deg = 0.4;
+  double init_max_hint_angle_deg = 12.0;
+  /// The navdata's rotation between the two views is from the attitude averaged over +- this
+  /// (seconds; 0: the samples interpolated at the capture times): on the take-off and approach
+  /// of MonocularSlam.DisplacementsFollowTheTrueMotion the displacements' rms error fell from 5.0
+  /// to 2.9 mm with it (4 of the 12 recordings above changed by up to 0.7 cm: 4.0 cm mean ATE).
+  double init_attitude_half_window_s = 0.04;
 
   // Keyframes (PTAM: at least 0.4 m or 0.5 s apart; tum_ardrone adds one when tracking thins).
   double kf_min_interval_s = 0.5;        ///< a keyframe at most every this many seconds ...
