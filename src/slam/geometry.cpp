@@ -88,6 +88,7 @@ struct RotationPriorCost {
 bool refine_two_view(const std::vector<Eigen::Vector2d>& xn0, const std::vector<Eigen::Vector2d>& xn1,
                      const std::vector<bool>& use, const Eigen::Matrix3d& R_prior, double prior_std_rad,
                      double f_px, double huber_px, Eigen::Matrix3d& R, Eigen::Vector3d& t) {
+  if (!(prior_std_rad > 0) || use.size() < std::min(xn0.size(), xn1.size())) return false;
   // The unknown rotation as exp(w) R_prior, started at R.
   const Eigen::AngleAxisd start(R * R_prior.transpose());
   const Eigen::Vector3d w0 = start.angle() * start.axis(), t0 = t.normalized();
@@ -102,7 +103,7 @@ bool refine_two_view(const std::vector<Eigen::Vector2d>& xn0, const std::vector<
                              new ceres::HuberLoss(huber_px), w, tv);
     ++n;
   }
-  if (n < 5 || !(prior_std_rad > 0)) return false;
+  if (n < 5) return false;
   problem.AddResidualBlock(new ceres::AutoDiffCostFunction<RotationPriorCost, 3, 3>(
                                new RotationPriorCost(1.0 / prior_std_rad)),
                            nullptr, w);
