@@ -52,6 +52,28 @@ TEST(SimLanding, PaperSetupLandsOnThePad) {
   EXPECT_GT(r.outcome.cycles, 100);
 }
 
+// The forward camera mounted off its nominal mount (a tilt and a roll about its own axes): the
+// runner measures both from the pad's normal on the way, and the flight still lands on the pad.
+TEST(SimLanding, TheForwardCamerasTiltAndRollAreMeasuredFromThePad) {
+  const World& w = world();
+  SimLandingConfig c = paper_setup(w.scene, w.front, w.bottom, 1);
+  const Eigen::Vector3d truth(deg2rad(1.0), 0.0, deg2rad(-1.0));  // camera x (tilt), y, z (roll)
+  c.sim.mount.front_misalignment_rad = truth;
+  const SimLandingResult r = fly_sim_landing(c);
+  EXPECT_TRUE(r.on_pad) << r.abort_reason;
+  ASSERT_TRUE(r.outcome.front_tilt_rad.has_value());
+  const Eigen::Vector3d est = *r.outcome.front_tilt_rad;
+  EXPECT_NEAR(rad2deg(est.x()), rad2deg(truth.x()), 0.3);  // (measured 0.90 deg)
+  EXPECT_NEAR(rad2deg(est.z()), rad2deg(truth.z()), 0.3);  // (measured -1.01 deg)
+  EXPECT_EQ(est.y(), 0.0);  // (the turn about the vertical is not observable this way)
+  // Mounted exactly, the same flight measures no tilt worth the name.
+  SimLandingConfig exact = paper_setup(w.scene, w.front, w.bottom, 1);
+  const SimLandingResult e = fly_sim_landing(exact);
+  ASSERT_TRUE(e.outcome.front_tilt_rad.has_value());
+  EXPECT_LT(std::abs(rad2deg(e.outcome.front_tilt_rad->x())), 0.3);  // (measured -0.07 deg)
+  EXPECT_LT(std::abs(rad2deg(e.outcome.front_tilt_rad->z())), 0.3);  // (0.01 deg)
+}
+
 // The navigation error compares the estimator's frame (the drone's start heading) with the world:
 // from a start that faces +y, an error in that rotation would show as ~10 cm.
 TEST(SimLanding, ApproachNavigationErrorIsMeasuredInTheWorldFrame) {
