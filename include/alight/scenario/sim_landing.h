@@ -60,7 +60,7 @@ struct SimLandingResult {
   double approach_slam_scale_error = std::numeric_limits<double>::quiet_NaN();
   double approach_slam_own_scale_error = std::numeric_limits<double>::quiet_NaN();
   static constexpr double kScaleMoveM = 0.3;
-  static constexpr double kScaleMaxSpanS = 4.0;
+  static constexpr double kScaleMaxSpanS = 8.0;
   double final_error_m = -1;     ///< the same at the end of the run, whatever happened
   double duration_s = 0;
   bool touched_down_off_pad = false;  ///< on the ground but not on the pad
