@@ -36,6 +36,18 @@ Eigen::Vector2d observe(const Eigen::Isometry3d& T_cam_map, const Eigen::Vector3
   return pc.head<2>() / pc.z() + noise_px / kF * Eigen::Vector2d(n01(rng), n01(rng));
 }
 
+/// The normalised image points of `pts` in view 0 (the map frame) and in view 1 (T_c1_c0), with
+/// noise_px of noise, drawn view 0 then view 1 for each point in turn.
+std::pair<std::vector<Eigen::Vector2d>, std::vector<Eigen::Vector2d>> observe_two_views(
+    const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T_c1_c0, double noise_px, std::mt19937& rng) {
+  std::vector<Eigen::Vector2d> x0, x1;
+  for (const auto& p : pts) {
+    x0.push_back(observe(Eigen::Isometry3d::Identity(), p, noise_px, rng));
+    x1.push_back(observe(T_c1_c0, p, noise_px, rng));
+  }
+  return {x0, x1};
+}
+
 double angle_deg(const Eigen::Matrix3d& R) { return std::acos(std::clamp((R.trace() - 1) / 2, -1.0, 1.0)) * 180 / M_PI; }
 
 TEST(TwoView, RecoversTheTakeoffClimbGeometry) {
@@ -44,12 +56,8 @@ TEST(TwoView, RecoversTheTakeoffClimbGeometry) {
   const auto pts = scene_points(200, 1);
   const Eigen::Isometry3d T_c1_c0 = pose({1.0, -2.0, 0.5}, {0.02, 0.3, -0.05});
   std::mt19937 rng(2);
-  std::vector<Eigen::Vector2d> x0, x1;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    x0.push_back(observe(Eigen::Isometry3d::Identity(), pts[i], 0.5, rng));
-    x1.push_back(observe(T_c1_c0, pts[i], 0.5, rng));
-    if (i % 10 == 0) x1.back() += Eigen::Vector2d(0.05, -0.03);
-  }
+  auto [x0, x1] = observe_two_views(pts, T_c1_c0, 0.5, rng);
+  for (std::size_t i = 0; i < pts.size(); i += 10) x1[i] += Eigen::Vector2d(0.05, -0.03);
   TwoViewParams params;
   params.f_px = kF;
   const Eigen::Vector3d c1_in_c0 = -(T_c1_c0.linear().transpose() * T_c1_c0.translation());
@@ -85,11 +93,7 @@ TEST(TwoView, TheMeasuredRotationResolvesForwardMotionTowardAWall) {
   std::vector<Eigen::Vector3d> pts(120);
   for (auto& p : pts) p = {ux(rng), uy(rng), uz(rng)};
   const Eigen::Isometry3d T_c1_c0 = pose({3.0, 0.4, -0.3}, Eigen::Vector3d(0.0, 0.02, -0.25));
-  std::vector<Eigen::Vector2d> x0, x1;
-  for (const auto& p : pts) {
-    x0.push_back(observe(Eigen::Isometry3d::Identity(), p, 0.7, rng));
-    x1.push_back(observe(T_c1_c0, p, 0.7, rng));
-  }
+  const auto [x0, x1] = observe_two_views(pts, T_c1_c0, 0.7, rng);
   TwoViewParams params;
   params.f_px = kF;
   params.min_parallax_deg = 0.5;
@@ -129,11 +133,7 @@ TEST(TwoView, PureRotationIsRefused) {
   const auto pts = scene_points(150, 3);
   const Eigen::Isometry3d T = pose({0.0, 4.0, 0.0}, Eigen::Vector3d::Zero());
   std::mt19937 rng(4);
-  std::vector<Eigen::Vector2d> x0, x1;
-  for (const auto& p : pts) {
-    x0.push_back(observe(Eigen::Isometry3d::Identity(), p, 0.3, rng));
-    x1.push_back(observe(T, p, 0.3, rng));
-  }
+  const auto [x0, x1] = observe_two_views(pts, T, 0.3, rng);
   TwoViewParams params;
   params.f_px = kF;
   EXPECT_FALSE(two_view_initialize(x0, x1, params).ok);
