@@ -536,6 +536,10 @@ struct MonocularSlam::Impl {
 
   bool try_initialize(const cv::Mat& grey, TimeNs t_ns, const Eigen::Isometry3d& T_odom_body) {
     if (static_cast<int>(tracks.size()) < p.init_min_points * 3 / 2) {
+      if (p.debug_log && ref)
+        std::fprintf(stderr,
+                     "dbg init: new reference at t=%.3f: %zu tracks left of the one at t=%.3f\n",
+                     ns_to_s(t_ns), tracks.size(), ns_to_s(ref->t_ns));
       start_reference(grey, t_ns, T_odom_body);
       return false;
     }
@@ -547,8 +551,15 @@ struct MonocularSlam::Impl {
     const Eigen::Vector3d move_odom = T_odom_cam.translation() - ref->T_odom_cam.translation();
     const double baseline = move_odom.norm();
     if (baseline < p.init_min_baseline_m || parallax < p.init_min_parallax_px) {
-      if (ns_to_s(t_ns - ref->t_ns) > p.init_max_wait_s && baseline < p.init_min_baseline_m)
+      if (ns_to_s(t_ns - ref->t_ns) > p.init_max_wait_s && baseline < p.init_min_baseline_m) {
+        if (p.debug_log)
+          std::fprintf(stderr,
+                       "dbg init: new reference at t=%.3f: the one at t=%.3f is %.3f m away after "
+                       "%.1f s (%.2f m needed)\n",
+                       ns_to_s(t_ns), ns_to_s(ref->t_ns), baseline, ns_to_s(t_ns - ref->t_ns),
+                       p.init_min_baseline_m);
         start_reference(grey, t_ns, T_odom_body);
+      }
       return false;
     }
     std::vector<Eigen::Vector2d> xn0, xn1;
@@ -575,6 +586,10 @@ struct MonocularSlam::Impl {
                                          R_odom_cam_at(ref->t_ns, ref->T_odom_cam.linear());
     const TwoViewResult res = two_view_initialize(xn0, xn1, tv, hint_c0, R_hint_c1_c0);
     if (!res.ok) {
+      if (p.debug_log)
+        std::fprintf(stderr,
+                     "dbg init: two views t=%.3f and t=%.3f (%.3f m, %.1f px) rejected: %s\n",
+                     ns_to_s(ref->t_ns), ns_to_s(t_ns), baseline, parallax, res.reason);
       if (++ref->attempts > 8) start_reference(grey, t_ns, T_odom_body);
       return false;
     }
