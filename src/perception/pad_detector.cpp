@@ -1,13 +1,16 @@
 #include "alight/perception/pad_detector.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 
 #include "alight/camera/mount.h"
 #include "alight/core/landpad_design.h"
+#include "alight/core/pad_yaw.h"
 
 namespace alight {
 
@@ -51,6 +54,19 @@ std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K
   std::vector<CirclePose> sols = conic_pose(e.conic(), K_rect, radius_used_m);
   for (auto& s : sols) s.radius_m = pad_radius_m;
   return sols;
+}
+
+/// The ellipse halfway between the ring's outer and inner edge ellipses (rectified pixels): the
+/// image of the circle of radius (1 + kRingInner) / 2 r to first order (the two circles are
+/// concentric and close; perspective moves their images' centres apart by a second-order amount).
+Ellipse ring_midline(const Ellipse& outer, const Ellipse& inner) {
+  Ellipse m = outer;
+  m.cx = 0.5 * (outer.cx + inner.cx);
+  m.cy = 0.5 * (outer.cy + inner.cy);
+  m.a = 0.5 * (outer.a + inner.a);
+  m.b = 0.5 * (outer.b + inner.b);
+  m.theta = outer.theta + 0.5 * std::remainder(inner.theta - outer.theta, kPi);
+  return m;
 }
 
 /// Some solution is plausible (disambiguation) and within the believable distance.
@@ -208,6 +224,29 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
     return n > 0 ? sum / n : -1.0;
   };
 
+  // The ring's other edge for a verified edge `el` (the outer one unless el_is_inner) among the
+  // ellipses: concentric (centres within max(1 px, 0.15 b)), the axes in the band's ratio
+  // (kRingInner, widened: the edges of a thin band are pushed apart), the same orientation, and
+  // the other edge's signature (the inner edge is bright inside, dark outside).
+  auto other_ring_edge = [&](const Ellipse& el, bool el_is_inner) -> std::optional<Ellipse> {
+    for (const Ellipse& o : ellipses_) {
+      const Ellipse& outer = el_is_inner ? o : el;
+      const Ellipse& inner = el_is_inner ? el : o;
+      if (std::hypot(o.cx - el.cx, o.cy - el.cy) > std::max(1.0, 0.15 * el.b)) continue;
+      const double ra = inner.a / outer.a, rb = inner.b / outer.b;
+      if (ra < 0.72 || ra > 0.95 || rb < 0.6 || rb > 0.95) continue;
+      if (outer.a > 1.15 * outer.b &&
+          std::abs(std::remainder(o.theta - el.theta, kPi)) > deg2rad(5.0))
+        continue;
+      const double inside = band_mean(o, 0.93), outside = band_mean(o, 1.07);
+      if (inside < 0 || outside < 0) continue;
+      const bool o_is_inner = inside > outside + 15.0;
+      const bool o_is_outer = outside > inside + 15.0;
+      if (el_is_inner ? o_is_outer : o_is_inner) return o;
+    }
+    return std::nullopt;
+  };
+
   double match_ms = 0, pose_ms = 0;
   // The ellipses already matched (the first pass's best): the second pass's list holds them too.
   std::vector<Ellipse> tried;
@@ -277,6 +316,43 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       }
       match_ms += ms_since(tm);
       if (!match.is_landpad) continue;
+
+      // Step 4c (not in the paper): the pose from the middle of the ring's band, when its other
+      // edge is among the ellipses (PadDetectorParams::ring_midline_pose). Each solution is
+      // replaced by the midline's solution nearest to it in normal, if that is within 5 deg.
+      tp = Clock::now();
+      bool from_midline = false;
+      if (params_.ring_midline_pose) {
+        if (const std::optional<Ellipse> other = other_ring_edge(el, inner)) {
+          const Ellipse mid = inner ? ring_midline(*other, el) : ring_midline(el, *other);
+          const double r_mid = 0.5 * (1.0 + landpad_design::kRingInner) * params_.pad_radius_m;
+          const std::vector<CirclePose> mid_solutions =
+              pad_solutions(mid, K_rect, r_mid, params_.pad_radius_m);
+          std::vector<CirclePose> replaced = solutions;
+          bool all = !mid_solutions.empty();
+          for (CirclePose& s : replaced) {
+            const CirclePose* nearest = nullptr;
+            double best = deg2rad(5.0);
+            for (const CirclePose& m : mid_solutions) {
+              const double angle = std::acos(std::clamp(m.n_in_cam.dot(s.n_in_cam), -1.0, 1.0));
+              if (angle < best) best = angle, nearest = &m;
+            }
+            if (nearest)
+              s = *nearest;
+            else
+              all = false;
+          }
+          if (all) {
+            std::vector<RankedPose> rk = rank_poses(replaced, up, params_.disambiguation);
+            if (any_believable(rk, params_.max_distance_m)) {
+              solutions = std::move(replaced);
+              ranked = std::move(rk);
+              from_midline = true;
+            }
+          }
+        }
+      }
+      pose_ms += ms_since(tp);
       auto solution_match = [&](int solution_index) { return match.per_solution[solution_index]; };
 
       // Near-ties of the disambiguation go to the better match.
@@ -298,6 +374,16 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       d.R_cam_pad = sm.evaluated ? sm.R_cam_pad : match.R_cam_pad;
       d.center_cam_m = solutions[chosen].p_center_in_cam;
       d.normal_cam = solutions[chosen].n_in_cam;
+      d.pose_from_ring_midline = from_midline;
+      if (from_midline) {
+        // The matcher's rotation was built on the edge's normal: turned onto the midline's.
+        const Eigen::Vector3d n_matched = d.R_cam_pad.col(2);
+        const Eigen::Vector3d n_new =
+            n_matched.dot(d.normal_cam) >= 0 ? d.normal_cam : Eigen::Vector3d(-d.normal_cam);
+        d.R_cam_pad =
+            Eigen::Quaterniond::FromTwoVectors(n_matched, n_new).toRotationMatrix() * d.R_cam_pad;
+        d.yaw_deg = pad_yaw_deg(d.R_cam_pad, forward);
+      }
       d.distance_m = d.center_cam_m.norm();
       if (d.distance_m > params_.max_distance_m) {
         pose_ms += ms_since(tp);

@@ -1,10 +1,11 @@
 #include "alight/perception/pad_detector.h"
 
-#include <algorithm>
 #include <fmt/format.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <opencv2/imgproc.hpp>
 #include <string>
 
@@ -87,6 +88,57 @@ int small_pad_hits(const PadDetectorParams& params, std::string* missed) {
     }
   }
   return found;
+}
+
+// Grazing views of the pad on the floor (74-78 deg, b = 12-19 px): the ring's black band is 2-3 px
+// thin across the minor axis, where the gradients of its two edges overlap and push both detected
+// edges away from the band. Mean normal error (deg) and mean |distance error| (relative) of the
+// detections, and how many came from the band's midline (PadDetectorParams::ring_midline_pose).
+struct GrazingPose {
+  double normal_deg = 0, distance_rel = 0;
+  int detected = 0, from_midline = 0, views = 0;
+};
+GrazingPose grazing_pose_errors(bool midline) {
+  const CameraInfo cam = small_camera();
+  PadDetectorParams params;
+  params.ring_midline_pose = midline;
+  PadDetector det(cam, CameraId::kFront, params);
+  DetectContext ctx;
+  ctx.attitude = EulerRpy{};
+  GrazingPose g;
+  for (const double ahead : {1.1, 1.2, 1.3, 1.4}) {
+    for (const double yaw : {0.0, 30.0, 60.0, 90.0}) {
+      const View v = floor_view(ahead, 0.3, 0.1, yaw);
+      const cv::Mat img =
+          render_view(cam, v, test::design_landpad, unsigned(ahead * 10 + yaw), nullptr);
+      ++g.views;
+      const DetectResult r = det.detect(img, ctx);
+      if (r.detections.empty()) continue;
+      const PadDetection& d = r.detections.front();
+      ++g.detected;
+      g.from_midline += d.pose_from_ring_midline;
+      g.normal_deg +=
+          rad2deg(std::acos(std::clamp(d.normal_cam.dot(v.R_cam_pad.col(2)), -1.0, 1.0)));
+      g.distance_rel += std::abs(d.distance_m / v.p_pad_in_cam_m.norm() - 1.0);
+    }
+  }
+  g.normal_deg /= std::max(1, g.detected);
+  g.distance_rel /= std::max(1, g.detected);
+  return g;
+}
+
+TEST(PadDetectorPose, TheRingBandsMidlineRemovesTheThinBandsBias) {
+  const GrazingPose edge = grazing_pose_errors(false), mid = grazing_pose_errors(true);
+  std::printf(
+      "outer edge: normal %.2f deg, distance %.2f %%; band midline: %.2f deg, %.2f %% (%d of %d)\n",
+      edge.normal_deg, 100 * edge.distance_rel, mid.normal_deg, 100 * mid.distance_rel,
+      mid.from_midline, mid.detected);
+  EXPECT_EQ(edge.detected, edge.views);
+  EXPECT_EQ(mid.detected, mid.views);
+  EXPECT_GE(mid.from_midline, mid.detected * 3 / 4);
+  EXPECT_GT(edge.normal_deg, 0.3);  // the bias this removes
+  EXPECT_LT(mid.normal_deg, 0.5 * edge.normal_deg);
+  EXPECT_LT(mid.distance_rel, edge.distance_rel);
 }
 
 // The small bin of issue 2 (5 <= b < 8 px), end to end: most of these pads are found and

@@ -80,6 +80,16 @@ struct PadDetectorParams {
   /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
   /// too (at 0.6, a checkerboard box at 5.6 m passed with 0.62).
   double refine_accept_min_score = 0.7;
+  /// Pose from the ring's band (not in the paper): when the ring's other edge is detected too,
+  /// the pose comes from the ellipse halfway between its two edges, taken for the circle of
+  /// radius (1 + kRingInner) / 2 r, instead of from one edge alone. Where a grazing view makes
+  /// the black band only 1-3 px thin across the minor axis, the gradients of its two edges
+  /// overlap and push each detected edge away from the band (the outer ellipse's b comes out
+  /// 0.2-0.5 px too large, the normal 0.3-0.6 deg toward the camera); the band's middle is not
+  /// moved. `alight eval detect --n 1500 --seed 1`, b >= 8 px, view <= 80 deg: normal error
+  /// median 0.52 -> 0.29 deg (p95 2.33 -> 1.95), distance error median 0.07 -> 0.04 %
+  /// (p95 1.08 -> 0.94 %); b 8-15 px: normal 1.17 -> 0.36 deg.
+  bool ring_midline_pose = true;
   std::string validate() const;
 };
 
@@ -115,6 +125,9 @@ struct PadDetection {
   EllipseGeometry ellipse_px;    ///< outer circle, undistorted image, calibration's K
   Ellipse ellipse_rect;          ///< as detected, rectified pixels (K_rect)
   bool from_inner_edge = false;  ///< the ring's inner edge (0.84 r) was what got detected
+  /// The pose is the ring band's midline's (PadDetectorParams::ring_midline_pose): both of the
+  /// ring's edges were detected.
+  bool pose_from_ring_midline = false;
   double residual = 0.0;         ///< ElliFit residual rho
   double match_score = -1.0;     ///< NCC with the reference
   double yaw_deg = 0.0;          ///< core/pad_yaw.h, (-90, 90]
