@@ -46,6 +46,11 @@ struct RunnerParams {
   /// - mounted exactly: 3.1 cm / 2.3 % -> 3.2 cm / 3.2 % (the estimate errs by up to 0.5 deg).
   /// Without the SLAM it made the navigation worse (3.9 -> 4.9 cm mounted exactly, 5.1 -> 5.0 cm
   /// at (1, 0, -1) deg where the true mount gives 4.0 cm), so it applies to SLAM flights only.
+  /// Session 17: the estimate's error mounted exactly was the pad normal's bias on thin ring
+  /// bands (PadDetectorParams::ring_midline_pose): -0.3 to -1.4 deg on wide seeds 2001-2010, and
+  /// `--runs 24 --seed 2001` navigated 4.0 cm with the correction, 2.6 cm without. With the pose
+  /// from the band's middle: -0.25 to +0.02 deg, 3.0 cm with it, 3.1 cm without; at
+  /// `--camera-misalignment-deg 1` (12 seed 1001) 3.6 / 3.4 cm.
   bool correct_front_tilt = true;
   MountTiltParams front_tilt;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
