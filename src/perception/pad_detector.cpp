@@ -7,10 +7,12 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <span>
 
 #include "alight/camera/mount.h"
 #include "alight/core/landpad_design.h"
 #include "alight/core/pad_yaw.h"
+#include "alight/ellipse/ellifit.h"
 
 namespace alight {
 
@@ -56,16 +58,62 @@ std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K
   return sols;
 }
 
-/// The ellipse halfway between the ring's outer and inner edge ellipses (rectified pixels): the
-/// image of the circle of radius (1 + kRingInner) / 2 r to first order (the two circles are
-/// concentric and close; perspective moves their images' centres apart by a second-order amount).
-Ellipse ring_midline(const Ellipse& outer, const Ellipse& inner) {
-  Ellipse m = outer;
-  m.cx = 0.5 * (outer.cx + inner.cx);
-  m.cy = 0.5 * (outer.cy + inner.cy);
-  m.a = 0.5 * (outer.a + inner.a);
-  m.b = 0.5 * (outer.b + inner.b);
-  m.theta = outer.theta + 0.5 * std::remainder(inner.theta - outer.theta, kPi);
+/// The middle of the ring's black band (landpad_design: kRingInner <= rho <= 1), as an ellipse
+/// (rectified pixels) to be taken for the circle of radius (1 + kRingInner) / 2 r. `edge` is the
+/// detected ellipse of the ring's outer edge (edge_rho 1) or inner edge (kRingInner);
+/// intensity(x, y) samples the image at a rectified pixel (negative outside the image).
+///
+/// Along 64 rays c + s E(t) of the edge's parametrisation (E(t) the ellipse's point at t minus
+/// its centre; to first order the image of the pad's circle of radius s edge_rho r), the band's
+/// middle is the centroid of its darkness (the profile's brightest sample minus each sample)
+/// over s edge_rho in [0.74, 1.10], the white on both sides of the band (the H ends at 0.65, the
+/// quiet zone at 1.25). Any symmetric blur keeps that centroid where it is, while it moves each
+/// edge of a band a few pixels thin away from the band (their gradients overlap). ElliFit of the
+/// 64 centroids; nullopt if fewer than 48 rays lie inside the image or the fit is not the
+/// band's (centre off by more than max(1 px, 0.15 b), axes off the expected ratio).
+template <typename Intensity>
+std::optional<Ellipse> ring_band_midline(const Ellipse& edge, double edge_rho,
+                                         Intensity&& intensity) {
+  constexpr int kRays = 64, kSamples = 17;
+  constexpr double kFrom = 0.74, kTo = 1.10;  // units of r
+  const double mid_rho = 0.5 * (1.0 + landpad_design::kRingInner);
+  const double c = std::cos(edge.theta), sn = std::sin(edge.theta);
+  std::array<cv::Point2f, kRays> pts;
+  int n = 0;
+  std::array<double, kSamples> v{}, s{};
+  for (int i = 0; i < kSamples; ++i) s[i] = (kFrom + (kTo - kFrom) * i / (kSamples - 1)) / edge_rho;
+  for (int k = 0; k < kRays; ++k) {
+    const double t = k * (2.0 * kPi / kRays);
+    const double ex = edge.a * std::cos(t), ey = edge.b * std::sin(t);
+    const double ux = c * ex - sn * ey, uy = sn * ex + c * ey;
+    double bright = 0.0;
+    bool inside = true;
+    for (int i = 0; i < kSamples && inside; ++i) {
+      v[i] = intensity(edge.cx + s[i] * ux, edge.cy + s[i] * uy);
+      inside = v[i] >= 0.0;
+      bright = std::max(bright, v[i]);
+    }
+    if (!inside) continue;
+    double w = 0.0, ws = 0.0;
+    for (int i = 0; i < kSamples; ++i) {
+      w += bright - v[i];
+      ws += (bright - v[i]) * s[i];
+    }
+    if (!(w > 1e-6)) continue;
+    const double sm = ws / w;
+    pts[n++] =
+        cv::Point2f(static_cast<float>(edge.cx + sm * ux), static_cast<float>(edge.cy + sm * uy));
+  }
+  if (n < kRays * 3 / 4) return std::nullopt;
+  const std::optional<Ellipse> m =
+      ellifit(std::span<const cv::Point2f>(pts.data(), static_cast<size_t>(n)));
+  if (!m) return std::nullopt;
+  const double k = mid_rho / edge_rho;  // expected axis ratio to the edge's
+  if (std::hypot(m->cx - edge.cx, m->cy - edge.cy) > std::max(1.0, 0.15 * edge.b))
+    return std::nullopt;
+  if (m->a < 0.92 * k * edge.a || m->a > 1.08 * k * edge.a || m->b < 0.86 * k * edge.b ||
+      m->b > 1.08 * k * edge.b)
+    return std::nullopt;
   return m;
 }
 
@@ -224,29 +272,6 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
     return n > 0 ? sum / n : -1.0;
   };
 
-  // The ring's other edge for a verified edge `el` (the outer one unless el_is_inner) among the
-  // ellipses: concentric (centres within max(1 px, 0.15 b)), the axes in the band's ratio
-  // (kRingInner, widened: the edges of a thin band are pushed apart), the same orientation, and
-  // the other edge's signature (the inner edge is bright inside, dark outside).
-  auto other_ring_edge = [&](const Ellipse& el, bool el_is_inner) -> std::optional<Ellipse> {
-    for (const Ellipse& o : ellipses_) {
-      const Ellipse& outer = el_is_inner ? o : el;
-      const Ellipse& inner = el_is_inner ? el : o;
-      if (std::hypot(o.cx - el.cx, o.cy - el.cy) > std::max(1.0, 0.15 * el.b)) continue;
-      const double ra = inner.a / outer.a, rb = inner.b / outer.b;
-      if (ra < 0.72 || ra > 0.95 || rb < 0.6 || rb > 0.95) continue;
-      if (outer.a > 1.15 * outer.b &&
-          std::abs(std::remainder(o.theta - el.theta, kPi)) > deg2rad(5.0))
-        continue;
-      const double inside = band_mean(o, 0.93), outside = band_mean(o, 1.07);
-      if (inside < 0 || outside < 0) continue;
-      const bool o_is_inner = inside > outside + 15.0;
-      const bool o_is_outer = outside > inside + 15.0;
-      if (el_is_inner ? o_is_outer : o_is_inner) return o;
-    }
-    return std::nullopt;
-  };
-
   double match_ms = 0, pose_ms = 0;
   // The ellipses already matched (the first pass's best): the second pass's list holds them too.
   std::vector<Ellipse> tried;
@@ -317,28 +342,28 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       match_ms += ms_since(tm);
       if (!match.is_landpad) continue;
 
-      // Step 4c (not in the paper): the pose from the middle of the ring's band, when its other
-      // edge is among the ellipses (PadDetectorParams::ring_midline_pose). Each solution is
-      // replaced by the midline's solution nearest to it in normal, if that is within 5 deg.
+      // Step 4c (not in the paper): the pose from the middle of the ring's band
+      // (PadDetectorParams::ring_midline_pose). Each solution is replaced by the midline's
+      // solution nearest to it in normal, if that is within 5 deg.
       tp = Clock::now();
       bool from_midline = false;
       if (params_.ring_midline_pose) {
-        if (const std::optional<Ellipse> other = other_ring_edge(el, inner)) {
-          const Ellipse mid = inner ? ring_midline(*other, el) : ring_midline(el, *other);
+        if (const std::optional<Ellipse> mid =
+                ring_band_midline(el, inner ? landpad_design::kRingInner : 1.0, intensity)) {
           const double r_mid = 0.5 * (1.0 + landpad_design::kRingInner) * params_.pad_radius_m;
           const std::vector<CirclePose> mid_solutions =
-              pad_solutions(mid, K_rect, r_mid, params_.pad_radius_m);
+              pad_solutions(*mid, K_rect, r_mid, params_.pad_radius_m);
           std::vector<CirclePose> replaced = solutions;
           bool all = !mid_solutions.empty();
-          for (CirclePose& s : replaced) {
+          for (CirclePose& sol : replaced) {
             const CirclePose* nearest = nullptr;
             double best = deg2rad(5.0);
             for (const CirclePose& m : mid_solutions) {
-              const double angle = std::acos(std::clamp(m.n_in_cam.dot(s.n_in_cam), -1.0, 1.0));
+              const double angle = std::acos(std::clamp(m.n_in_cam.dot(sol.n_in_cam), -1.0, 1.0));
               if (angle < best) best = angle, nearest = &m;
             }
             if (nearest)
-              s = *nearest;
+              sol = *nearest;
             else
               all = false;
           }

@@ -80,15 +80,17 @@ struct PadDetectorParams {
   /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
   /// too (at 0.6, a checkerboard box at 5.6 m passed with 0.62).
   double refine_accept_min_score = 0.7;
-  /// Pose from the ring's band (not in the paper): when the ring's other edge is detected too,
-  /// the pose comes from the ellipse halfway between its two edges, taken for the circle of
-  /// radius (1 + kRingInner) / 2 r, instead of from one edge alone. Where a grazing view makes
-  /// the black band only 1-3 px thin across the minor axis, the gradients of its two edges
-  /// overlap and push each detected edge away from the band (the outer ellipse's b comes out
-  /// 0.2-0.5 px too large, the normal 0.3-0.6 deg toward the camera); the band's middle is not
-  /// moved. `alight eval detect --n 1500 --seed 1`, b >= 8 px, view <= 80 deg: normal error
-  /// median 0.52 -> 0.29 deg (p95 2.33 -> 1.95), distance error median 0.07 -> 0.04 %
-  /// (p95 1.08 -> 0.94 %); b 8-15 px: normal 1.17 -> 0.36 deg.
+  /// Pose from the ring's band (not in the paper): the pose comes from the middle of the ring's
+  /// black band (the centroid of its darkness across it, at 64 angles: ring_band_midline in
+  /// pad_detector.cpp), taken for the circle of radius (1 + kRingInner) / 2 r, instead of from
+  /// the detected edge. Where a grazing view makes the band 1-3 px thin across the minor axis,
+  /// the gradients of its two edges overlap and push each detected edge away from the band (the
+  /// outer ellipse's b 0.2-0.5 px too large, the normal 0.3-0.6 deg toward the camera), and blur
+  /// moves the edges of small pads further; a symmetric blur leaves the darkness centroid where
+  /// it is. `alight eval detect --n 1500 --seed 1`, from the edge -> from the band's middle:
+  /// b >= 8 px, view <= 80 deg, distance error median 0.07 -> 0.04 % (p95 1.08 -> 0.43 %),
+  /// normal error median 0.52 -> 0.20 deg (p95 2.33 -> 1.80); b 5-8 px: distance 1.29 -> 0.64 %
+  /// (p95 6.1 -> 2.3 %), normal 1.14 -> 0.33 deg; recall and false detections unchanged.
   bool ring_midline_pose = true;
   std::string validate() const;
 };
@@ -125,8 +127,7 @@ struct PadDetection {
   EllipseGeometry ellipse_px;    ///< outer circle, undistorted image, calibration's K
   Ellipse ellipse_rect;          ///< as detected, rectified pixels (K_rect)
   bool from_inner_edge = false;  ///< the ring's inner edge (0.84 r) was what got detected
-  /// The pose is the ring band's midline's (PadDetectorParams::ring_midline_pose): both of the
-  /// ring's edges were detected.
+  /// The pose is the ring band's midline's (PadDetectorParams::ring_midline_pose).
   bool pose_from_ring_midline = false;
   double residual = 0.0;         ///< ElliFit residual rho
   double match_score = -1.0;     ///< NCC with the reference
