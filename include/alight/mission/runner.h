@@ -49,8 +49,9 @@ struct RunnerParams {
   /// Session 17: the estimate's error mounted exactly was the pad normal's bias on thin ring
   /// bands (PadDetectorParams::ring_midline_pose): -0.3 to -1.4 deg on wide seeds 2001-2010, and
   /// `--runs 24 --seed 2001` navigated 4.0 cm with the correction, 2.6 cm without. With the pose
-  /// from the band's middle: -0.25 to +0.02 deg, 3.0 cm with it, 3.1 cm without; at
-  /// `--camera-misalignment-deg 1` (12 seed 1001) 3.6 / 3.4 cm.
+  /// from the band's middle: -0.18 to 0.00 deg on five of those seeds, and the correction is
+  /// neutral there (3.0 cm with it, 3.1 cm without, measured with the band's middle halfway
+  /// between its two detected edges).
   bool correct_front_tilt = true;
   MountTiltParams front_tilt;
   /// A real-time drone (not lockstep): the control thread asks for this many nice levels more
