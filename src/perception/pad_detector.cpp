@@ -69,7 +69,8 @@ std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K
 /// over s edge_rho in [0.74, 1.10], the white on both sides of the band (the H ends at 0.65, the
 /// quiet zone at 1.25). Any symmetric blur keeps that centroid where it is, while it moves each
 /// edge of a band a few pixels thin away from the band (their gradients overlap). ElliFit of the
-/// 64 centroids; nullopt if fewer than 48 rays lie inside the image or the fit is not the
+/// 64 centroids, refitted once without those far from the first fit; nullopt if fewer than 48
+/// rays lie inside the image (or remain), or if the fit is not the
 /// band's (centre off by more than max(1 px, 0.15 b), axes off the expected ratio).
 template <typename Intensity>
 std::optional<Ellipse> ring_band_midline(const Ellipse& edge, double edge_rho,
@@ -105,9 +106,25 @@ std::optional<Ellipse> ring_band_midline(const Ellipse& edge, double edge_rho,
         cv::Point2f(static_cast<float>(edge.cx + sm * ux), static_cast<float>(edge.cy + sm * uy));
   }
   if (n < kRays * 3 / 4) return std::nullopt;
-  const std::optional<Ellipse> m =
+  std::optional<Ellipse> m =
       ellifit(std::span<const cv::Point2f>(pts.data(), static_cast<size_t>(n)));
   if (!m) return std::nullopt;
+  // One round against outliers (a ray whose profile something else darkens or lightens, e.g. an
+  // object over part of the ring): centroids farther from the fit than max(0.5 px, 3 x the
+  // median distance) are dropped and the rest refitted, if enough remain.
+  std::array<double, kRays> dist{};
+  for (int k = 0; k < n; ++k) dist[k] = std::abs(sampson_distance(*m, pts[k].x, pts[k].y));
+  std::array<double, kRays> sorted = dist;
+  std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.begin() + n);
+  const double limit = std::max(0.5, 3.0 * sorted[n / 2]);
+  int kept = 0;
+  for (int k = 0; k < n; ++k)
+    if (dist[k] <= limit) pts[kept++] = pts[k];
+  if (kept < n) {
+    if (kept < kRays * 3 / 4) return std::nullopt;
+    m = ellifit(std::span<const cv::Point2f>(pts.data(), static_cast<size_t>(kept)));
+    if (!m) return std::nullopt;
+  }
   const double k = mid_rho / edge_rho;  // expected axis ratio to the edge's
   if (std::hypot(m->cx - edge.cx, m->cy - edge.cy) > std::max(1.0, 0.15 * edge.b))
     return std::nullopt;

@@ -141,6 +141,41 @@ TEST(PadDetectorPose, TheRingBandsMidlineRemovesTheThinBandsBias) {
   EXPECT_LT(mid.distance_rel, edge.distance_rel);
 }
 
+// Something dark lying over a stretch of the ring (here a bar across its far side, the H left
+// free): the band's middle along those rays is pulled outward; the fit drops them and the pose
+// stays that of the pad.
+TEST(PadDetectorPose, AnObjectOverPartOfTheRingDoesNotMoveThePose) {
+  const CameraInfo cam = small_camera();
+  PadDetector det(cam, CameraId::kFront, PadDetectorParams{});
+  DetectContext ctx;
+  ctx.attitude = EulerRpy{};
+  int checked = 0;
+  for (const double yaw : {0.0, 45.0, 90.0}) {
+    const View v = floor_view(1.2, 0.35, 0.0, yaw);
+    EllipseGeometry truth;
+    cv::Mat img = render_view(cam, v, test::design_landpad, unsigned(31 + yaw), &truth);
+    // A dark bar over the ring's far side (image top), 1.2 b wide around the minor axis' end,
+    // reaching 0.35 b beyond the ring.
+    const cv::Point2d top(truth.cx, truth.cy - truth.b);
+    cv::rectangle(img, cv::Point2d(top.x - 0.15 * truth.a, top.y - 0.35 * truth.b),
+                  cv::Point2d(top.x + 0.15 * truth.a, top.y + 0.02 * truth.b), cv::Scalar(40),
+                  cv::FILLED);
+    const DetectResult r = det.detect(img, ctx);
+    ASSERT_FALSE(r.detections.empty()) << yaw;
+    const PadDetection& d = r.detections.front();
+    EXPECT_TRUE(d.pose_from_ring_midline) << yaw;
+    const double normal_deg =
+        rad2deg(std::acos(std::clamp(d.normal_cam.dot(v.R_cam_pad.col(2)), -1.0, 1.0)));
+    std::printf("yaw %.0f: normal %.2f deg, distance %+.2f %%\n", yaw, normal_deg,
+                100 * (d.distance_m / v.p_pad_in_cam_m.norm() - 1.0));
+    // (Without the fit's outlier round: 0.25 deg and +0.4 %; with it 0.03 deg and +0.1 %.)
+    EXPECT_LT(normal_deg, 0.12) << yaw;
+    EXPECT_LT(std::abs(d.distance_m / v.p_pad_in_cam_m.norm() - 1.0), 0.0025) << yaw;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 3);
+}
+
 // The small bin of issue 2 (5 <= b < 8 px), end to end: most of these pads are found and
 // verified. (Here the single pass already finds 7 of them: the ellipse detector's own test
 // FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals; the cascade's
