@@ -58,6 +58,9 @@ std::vector<CirclePose> pad_solutions(const Ellipse& e, const Eigen::Matrix3d& K
   return sols;
 }
 
+/// Radius of the middle of the ring's black band, units of r.
+constexpr double kRingBandMiddle = 0.5 * (landpad_design::kRingInner + landpad_design::kRingOuter);
+
 /// The middle of the ring's black band (landpad_design: kRingInner <= rho <= 1), as an ellipse
 /// (rectified pixels) to be taken for the circle of radius (1 + kRingInner) / 2 r. `edge` is the
 /// detected ellipse of the ring's outer edge (edge_rho 1) or inner edge (kRingInner);
@@ -77,7 +80,6 @@ std::optional<Ellipse> ring_band_midline(const Ellipse& edge, double edge_rho,
                                          Intensity&& intensity) {
   constexpr int kRays = 64, kSamples = 17;
   constexpr double kFrom = 0.74, kTo = 1.10;  // units of r
-  const double mid_rho = 0.5 * (1.0 + landpad_design::kRingInner);
   const double c = std::cos(edge.theta), sn = std::sin(edge.theta);
   std::array<cv::Point2f, kRays> pts;
   int n = 0;
@@ -125,13 +127,36 @@ std::optional<Ellipse> ring_band_midline(const Ellipse& edge, double edge_rho,
     m = ellifit(std::span<const cv::Point2f>(pts.data(), static_cast<size_t>(kept)));
     if (!m) return std::nullopt;
   }
-  const double k = mid_rho / edge_rho;  // expected axis ratio to the edge's
+  const double k = kRingBandMiddle / edge_rho;  // expected axis ratio to the edge's
   if (std::hypot(m->cx - edge.cx, m->cy - edge.cy) > std::max(1.0, 0.15 * edge.b))
     return std::nullopt;
   if (m->a < 0.92 * k * edge.a || m->a > 1.08 * k * edge.a || m->b < 0.86 * k * edge.b ||
       m->b > 1.08 * k * edge.b)
     return std::nullopt;
   return m;
+}
+
+/// The circle-pose solutions of the band's middle `mid` (ring_band_midline), each one the
+/// solution nearest in normal to its counterpart in `solutions` (within 5 deg); nullopt if one
+/// has none.
+std::optional<std::vector<CirclePose>> midline_solutions(const std::vector<CirclePose>& solutions,
+                                                         const Ellipse& mid,
+                                                         const Eigen::Matrix3d& K_rect,
+                                                         double pad_radius_m) {
+  const std::vector<CirclePose> mid_solutions =
+      pad_solutions(mid, K_rect, kRingBandMiddle * pad_radius_m, pad_radius_m);
+  std::vector<CirclePose> replaced;
+  for (const CirclePose& sol : solutions) {
+    const CirclePose* nearest = nullptr;
+    double best = deg2rad(5.0);
+    for (const CirclePose& m : mid_solutions) {
+      const double angle = std::acos(std::clamp(m.n_in_cam.dot(sol.n_in_cam), -1.0, 1.0));
+      if (angle < best) best = angle, nearest = &m;
+    }
+    if (!nearest) return std::nullopt;
+    replaced.push_back(*nearest);
+  }
+  return replaced;
 }
 
 /// Some solution is plausible (disambiguation) and within the believable distance.
@@ -360,37 +385,20 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       if (!match.is_landpad) continue;
 
       // Step 4c (not in the paper): the pose from the middle of the ring's band
-      // (PadDetectorParams::ring_midline_pose). Each solution is replaced by the midline's
-      // solution nearest to it in normal, if that is within 5 deg.
+      // (PadDetectorParams::ring_midline_pose), if each solution has a midline counterpart.
       tp = Clock::now();
       bool from_midline = false;
-      if (params_.ring_midline_pose) {
-        if (const std::optional<Ellipse> mid =
-                ring_band_midline(el, inner ? landpad_design::kRingInner : 1.0, intensity)) {
-          const double r_mid = 0.5 * (1.0 + landpad_design::kRingInner) * params_.pad_radius_m;
-          const std::vector<CirclePose> mid_solutions =
-              pad_solutions(*mid, K_rect, r_mid, params_.pad_radius_m);
-          std::vector<CirclePose> replaced = solutions;
-          bool all = !mid_solutions.empty();
-          for (CirclePose& sol : replaced) {
-            const CirclePose* nearest = nullptr;
-            double best = deg2rad(5.0);
-            for (const CirclePose& m : mid_solutions) {
-              const double angle = std::acos(std::clamp(m.n_in_cam.dot(sol.n_in_cam), -1.0, 1.0));
-              if (angle < best) best = angle, nearest = &m;
-            }
-            if (nearest)
-              sol = *nearest;
-            else
-              all = false;
-          }
-          if (all) {
-            std::vector<RankedPose> rk = rank_poses(replaced, up, params_.disambiguation);
-            if (any_believable(rk, params_.max_distance_m)) {
-              solutions = std::move(replaced);
-              ranked = std::move(rk);
-              from_midline = true;
-            }
+      const std::optional<Ellipse> mid =
+          params_.ring_midline_pose
+              ? ring_band_midline(el, inner ? landpad_design::kRingInner : 1.0, intensity)
+              : std::nullopt;
+      if (mid) {
+        if (auto replaced = midline_solutions(solutions, *mid, K_rect, params_.pad_radius_m)) {
+          std::vector<RankedPose> rk = rank_poses(*replaced, up, params_.disambiguation);
+          if (any_believable(rk, params_.max_distance_m)) {
+            solutions = std::move(*replaced);
+            ranked = std::move(rk);
+            from_midline = true;
           }
         }
       }

@@ -94,6 +94,13 @@ int small_pad_hits(const PadDetectorParams& params, std::string* missed) {
 // thin across the minor axis, where the gradients of its two edges overlap and push both detected
 // edges away from the band. Mean normal error (deg) and mean |distance error| (relative) of the
 // detections, and how many came from the band's midline (PadDetectorParams::ring_midline_pose).
+double normal_error_deg(const PadDetection& d, const View& v) {
+  return rad2deg(std::acos(std::clamp(d.normal_cam.dot(v.R_cam_pad.col(2)), -1.0, 1.0)));
+}
+double distance_error_rel(const PadDetection& d, const View& v) {
+  return d.distance_m / v.p_pad_in_cam_m.norm() - 1.0;
+}
+
 struct GrazingPose {
   double normal_deg = 0, distance_rel = 0;
   int detected = 0, from_midline = 0, views = 0;
@@ -117,9 +124,8 @@ GrazingPose grazing_pose_errors(bool midline) {
       const PadDetection& d = r.detections.front();
       ++g.detected;
       g.from_midline += d.pose_from_ring_midline;
-      g.normal_deg +=
-          rad2deg(std::acos(std::clamp(d.normal_cam.dot(v.R_cam_pad.col(2)), -1.0, 1.0)));
-      g.distance_rel += std::abs(d.distance_m / v.p_pad_in_cam_m.norm() - 1.0);
+      g.normal_deg += normal_error_deg(d, v);
+      g.distance_rel += std::abs(distance_error_rel(d, v));
     }
   }
   g.normal_deg /= std::max(1, g.detected);
@@ -164,13 +170,12 @@ TEST(PadDetectorPose, AnObjectOverPartOfTheRingDoesNotMoveThePose) {
     ASSERT_FALSE(r.detections.empty()) << yaw;
     const PadDetection& d = r.detections.front();
     EXPECT_TRUE(d.pose_from_ring_midline) << yaw;
-    const double normal_deg =
-        rad2deg(std::acos(std::clamp(d.normal_cam.dot(v.R_cam_pad.col(2)), -1.0, 1.0)));
+    const double normal_deg = normal_error_deg(d, v), distance_rel = distance_error_rel(d, v);
     std::printf("yaw %.0f: normal %.2f deg, distance %+.2f %%\n", yaw, normal_deg,
-                100 * (d.distance_m / v.p_pad_in_cam_m.norm() - 1.0));
+                100 * distance_rel);
     // (Without the fit's outlier round: 0.25 deg and +0.4 %; with it 0.03 deg and +0.1 %.)
     EXPECT_LT(normal_deg, 0.12) << yaw;
-    EXPECT_LT(std::abs(d.distance_m / v.p_pad_in_cam_m.norm() - 1.0), 0.0025) << yaw;
+    EXPECT_LT(std::abs(distance_rel), 0.0025) << yaw;
     ++checked;
   }
   EXPECT_EQ(checked, 3);
