@@ -1475,6 +1475,12 @@ struct MonocularSlam::Impl {
   /// displacement in the map since, times the current scale.
   Eigen::Isometry3d output_pose(bool metric_now) {
     if (first_view && first_view->located && !first_view->done && !integrating) apply_first_view();
+    // Once anchored, the map -> odom similarity pivots on the first view, not on the map's
+    // origin: a new scale estimate keeps the first view at its known pose (see apply_first_view).
+    if (first_view && first_view->located && stats.first_view_anchored && !integrating)
+      t_odom_map =
+          first_view->T_odom_cam.translation() -
+          R_odom_map * (current_scale() * centre_of(current_map_pose(*first_view->located)));
     const Eigen::Isometry3d T_odom_body = odom_body_from_map(T_cam_map);
     if (!p.integrate_output) return T_odom_body;
     Eigen::Isometry3d T_odom_cam = T_odom_body * mount.T_body_cam;

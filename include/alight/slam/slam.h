@@ -150,7 +150,10 @@ struct SlamParams {
   /// Off by default: in the mission the estimator's pad landmark was fixed with its (drifted)
   /// poses, and re-anchoring moves the drone's estimate away from it by the whole drift before
   /// the map. `alight slam` turns it on: there the start is known and the trajectory is compared
-  /// with the truth.
+  /// with the truth. Once anchored, every later scale estimate rescales the map about the first
+  /// view (which keeps its known pose), not about the map's origin: the scale at the anchoring is
+  /// often the initialisation's navdata guess, and wide 1011, whose map starts 1.3 m from where
+  /// the flight started, then sat 7.9 cm off its truth (ATE) instead of 5.2 cm.
   bool anchor_first_view = false;
   int anchor_max_tries = 12;
   double anchor_max_shift_m = 0.5;      ///< larger re-anchoring moves are taken as a wrong match
