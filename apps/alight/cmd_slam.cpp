@@ -6,11 +6,12 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
-#include <optional>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
+#include <optional>
 
+#include "alight/ardrone/flight_recording.h"
 #include "alight/camera/mount.h"
 #include "alight/perception/pad_detector.h"
 #include "alight/sim/recording.h"
@@ -57,6 +58,11 @@ double median(std::vector<double> v) {
 }
 
 int run_slam(const SlamArgs& a) {
+  if (ardrone::is_flight_recording_dir(a.recording))
+    return fail(fmt::format(
+        "{}: a raw AR.Drone 2.0 recording (alight ardrone record); decode it first with "
+        "`alight ardrone export {} --out DIR`, then run alight slam --recording DIR",
+        a.recording, a.recording));
   auto rec = load_recording(a.recording);
   if (!rec) return fail(rec.error());
   std::vector<RecordedFrame> frames;
