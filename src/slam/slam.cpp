@@ -261,6 +261,8 @@ struct MonocularSlam::Impl {
     int tries = 0;
     std::optional<KfRelativePose> located;
     bool done = false;  ///< applied, or given up
+    /// Applied to the current map: the map -> odom similarity pivots on it (output_pose).
+    bool applied = false;
   };
   std::optional<FirstView> first_view;
 
@@ -620,6 +622,7 @@ struct MonocularSlam::Impl {
       first_view->tries = 0;
       first_view->located.reset();
       first_view->done = false;
+      first_view->applied = false;
     }
     scale.clear();
     scale_anchor.reset();
@@ -1466,6 +1469,7 @@ struct MonocularSlam::Impl {
     if (shift > p.anchor_max_shift_m || rot_deg > p.anchor_max_rotation_deg) return;
     R_odom_map = R_new;
     t_odom_map = t_new;
+    fv.applied = true;
     stats.first_view_anchored = true;
     stats.anchor_shift_m = shift;
   }
@@ -1477,7 +1481,7 @@ struct MonocularSlam::Impl {
     if (first_view && first_view->located && !first_view->done && !integrating) apply_first_view();
     // Once anchored, the map -> odom similarity pivots on the first view, not on the map's
     // origin: a new scale estimate keeps the first view at its known pose (see apply_first_view).
-    if (first_view && first_view->located && stats.first_view_anchored && !integrating)
+    if (first_view && first_view->applied && first_view->located && !integrating)
       t_odom_map =
           first_view->T_odom_cam.translation() -
           R_odom_map * (current_scale() * centre_of(current_map_pose(*first_view->located)));
