@@ -463,21 +463,27 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
 
 LandpadMatch LandpadMatcher::match(const PadImage& image, const Eigen::Matrix3d& K_rect,
                                    const std::vector<CirclePose>& solutions,
-                                   const Eigen::Vector3d& forward_in_cam) const {
+                                   const Eigen::Vector3d& forward_in_cam,
+                                   std::span<const int> order, double give_up_below) const {
   LandpadMatch m;
   if (image.gray.empty() || image.gray.type() != CV_8UC1 || image.gray.cols < 2 ||
       image.gray.rows < 2)
     return m;
-  m.per_solution.reserve(solutions.size());
-  for (size_t i = 0; i < solutions.size(); ++i) {
-    m.per_solution.push_back(match_solution(image, K_rect, solutions[i], forward_in_cam));
-    const SolutionMatch& s = m.per_solution.back();
+  m.per_solution.assign(solutions.size(), SolutionMatch{});
+  const size_t n = order.empty() ? solutions.size() : order.size();
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = order.empty() ? k : static_cast<size_t>(order[k]);
+    if (i >= solutions.size() || m.per_solution[i].evaluated)
+      continue;  // (a bad or repeated index)
+    m.per_solution[i] = match_solution(image, K_rect, solutions[i], forward_in_cam);
+    const SolutionMatch& s = m.per_solution[i];
     if (s.evaluated && s.score > m.score) {
       m.score = s.score;
       m.best_solution = static_cast<int>(i);
       m.yaw_deg = s.yaw_deg;
       m.R_cam_pad = s.R_cam_pad;
     }
+    if (s.evaluated && s.score < give_up_below) break;
   }
   m.is_landpad = m.best_solution >= 0 && m.score >= params_.min_score;
   return m;

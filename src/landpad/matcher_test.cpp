@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cstdio>
 #include <ctime>
 #include <opencv2/imgproc.hpp>
@@ -257,6 +258,54 @@ TEST(Matcher, RejectsDistractors) {
     std::printf("distractor %-16s max score %.3f\n", d.name, worst);
     EXPECT_EQ(accepted, 0) << d.name;
   }
+}
+
+TEST(Matcher, EvaluatesInTheGivenOrderAndGivesUpAfterAHopelessSolution) {
+  // GIVEN forward views (b >= 10 px) of the pad and of a textured disc without an H
+  const LandpadMatcher matcher;
+  std::mt19937 rng(505);
+  int views = 0, skipped = 0;
+  while (views < 20) {
+    const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
+    const Eigen::Matrix3d K = test::rect_K(v.camera);
+    const Eigen::Matrix3d C = project_circle(K, v.R_cam_pad, v.p_pad_in_cam, kR);
+    if (ellipse_from_conic(C)->b < 10.0) continue;
+    const auto sols = conic_pose(C, K, kR);
+    if (sols.size() != 2) continue;
+    ++views;
+    int truth = 0;
+    for (int i = 0; i < 2; ++i)
+      if ((sols[i].n_in_cam - v.R_cam_pad.col(2)).norm() < 1e-6) truth = i;
+    const Eigen::Vector3d f = forward_in_camera(v.camera);
+    test::RenderOptions ro;
+    ro.noise_sigma = 3.0;
+    ro.seed = static_cast<unsigned>(views);
+    const cv::Mat pad =
+        test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR, test::design_landpad, ro);
+    const cv::Mat tex = test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR,
+                                         test::design_random_texture(9, false), ro);
+    // WHEN the true solution goes first and the matcher may give up below 0.3
+    const std::array<int, 2> true_first{truth, 1 - truth};
+    const LandpadMatch both = matcher.match({pad, nullptr}, K, sols, f);
+    const LandpadMatch ordered = matcher.match({pad, nullptr}, K, sols, f, true_first, 0.3);
+    // THEN the pad is verified exactly as with both solutions matched in their own order
+    ASSERT_TRUE(both.is_landpad);
+    EXPECT_TRUE(ordered.is_landpad);
+    EXPECT_EQ(ordered.best_solution, both.best_solution);
+    EXPECT_DOUBLE_EQ(ordered.score, both.score);
+    EXPECT_DOUBLE_EQ(ordered.yaw_deg, both.yaw_deg);
+    // AND on the texture the second solution is matched only if the first scored 0.3 or more,
+    // per_solution staying in the solutions' order
+    const LandpadMatch t = matcher.match({tex, nullptr}, K, sols, f, true_first, 0.3);
+    ASSERT_EQ(t.per_solution.size(), 2u);
+    EXPECT_TRUE(t.per_solution[truth].evaluated);
+    EXPECT_FALSE(t.is_landpad);
+    const bool gave_up = t.per_solution[truth].score < 0.3;
+    EXPECT_EQ(t.per_solution[1 - truth].evaluated, !gave_up);
+    skipped += gave_up ? 1 : 0;
+  }
+  std::printf("textured disc: the other solution skipped on %d of %d views\n", skipped, views);
+  EXPECT_GE(skipped, 10);
 }
 
 TEST(Matcher, SmallVeryObliquePadWithBlur) {

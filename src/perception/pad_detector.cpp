@@ -236,6 +236,8 @@ std::string PadDetectorParams::validate() const {
   if (!(max_distance_m > 0)) return "max_distance_m must be positive";
   if (refine_rejected_max < 0) return "refine_rejected_max must be >= 0";
   if (!(refine_rejected_below_b_px >= 0)) return "refine_rejected_below_b_px must be >= 0";
+  if (!(give_up_below_score >= -2 && give_up_below_score <= 1))
+    return "give_up_below_score must be in [-2, 1]";
   if (!(refine_rejected_min_score >= -1 && refine_rejected_min_score <= 1))
     return "refine_rejected_min_score must be in [-1, 1]";
   if (!(refine_accept_min_score >= -1 && refine_accept_min_score <= 1))
@@ -362,7 +364,14 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
       // counts as evidence: at oblique views both homographies show it).
       auto tm = Clock::now();
-      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward);
+      // (The disambiguation's preferred solution first: PadDetectorParams::give_up_below_score.)
+      std::array<int, 2> order{};
+      const size_t n_order = std::min(ranked.size(), order.size());
+      for (size_t k = 0; k < n_order; ++k) order[k] = ranked[k].solution_index;
+      const double give_up =
+          el.b >= params_.refine_rejected_below_b_px ? params_.give_up_below_score : -2.0;
+      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward,
+                                          std::span<const int>(order.data(), n_order), give_up);
       // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
       if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&

@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <array>
 #include <opencv2/core.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -86,9 +87,13 @@ class LandpadMatcher {
   /// Matches the candidate whose circle-pose solutions are `solutions` (from conic_pose() with
   /// K_rect, the rectified camera's matrix). forward_in_cam: the drone's forward direction in the
   /// camera frame (forward_in_camera() in pose/disambiguation.h), the yaw's reference.
+  /// The solutions are evaluated in the order of `order` (indices into `solutions`; empty: their
+  /// own order); once one was evaluated with a score below `give_up_below`, the rest are not
+  /// (their SolutionMatch stays unevaluated). per_solution keeps the order of `solutions`.
   LandpadMatch match(const PadImage& image, const Eigen::Matrix3d& K_rect,
                      const std::vector<CirclePose>& solutions,
-                     const Eigen::Vector3d& forward_in_cam) const;
+                     const Eigen::Vector3d& forward_in_cam, std::span<const int> order = {},
+                     double give_up_below = -2.0) const;
 
   /// The reference top view (CV_32FC1, 1 = black, antialiased, H upright: bars along +y up).
   const cv::Mat& reference() const { return reference_; }

@@ -74,6 +74,15 @@ struct PadDetectorParams {
   /// own ring, off the eval's tolerance); bench detect --frames 100 total median 2.62 -> 2.86 ms
   /// (5 interleaved pairs, match 0.86 -> 1.01 ms).
   int refine_rejected_max = 2;
+  /// Speed (not in the paper): a candidate with b of at least refine_rejected_below_b_px has its
+  /// disambiguation's preferred solution matched first, and if that scores below this NCC, its
+  /// other solution is not matched (-2: always both). At 0.3 the H is barely there, and the
+  /// small candidates the refinement may still save are left alone. eval detect --n 1500, seeds
+  /// 1-3: recall, false detections, pose and yaw figures identical; bench detect --frames 100:
+  /// match 1.14-1.15 -> 1.00-1.03 ms (two alternating pairs). Without the preferred-first order,
+  /// b >= 8 px recall fell to 97.7-98.2 %; with it at 0.3 for every candidate, seed 3's 5-8 px
+  /// recall fell 87.8 -> 86.8 %.
+  double give_up_below_score = 0.3;
   double refine_rejected_below_b_px = 10.0;  ///< px
   double refine_rejected_min_score = 0.25;   ///< NCC
   /// The refined candidate is accepted only with at least this NCC (above the matcher's
