@@ -362,16 +362,15 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       if (!any_believable(ranked, params_.max_distance_m)) continue;
 
       // Step 3. Landpad matching on both solutions (the implausible one's view of the H also
-      // counts as evidence: at oblique views both homographies show it).
+      // counts as evidence: at oblique views both homographies show it), the disambiguation's
+      // preferred one first; the other is left when that one is hopeless
+      // (PadDetectorParams::give_up_below_score).
       auto tm = Clock::now();
-      // (The disambiguation's preferred solution first: PadDetectorParams::give_up_below_score.)
-      std::array<int, 2> order{};
-      const size_t n_order = std::min(ranked.size(), order.size());
-      for (size_t k = 0; k < n_order; ++k) order[k] = ranked[k].solution_index;
+      std::vector<int> order(ranked.size());
+      for (size_t k = 0; k < ranked.size(); ++k) order[k] = ranked[k].solution_index;
       const double give_up =
           el.b >= params_.refine_rejected_below_b_px ? params_.give_up_below_score : -2.0;
-      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward,
-                                          std::span<const int>(order.data(), n_order), give_up);
+      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward, order, give_up);
       // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
       if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&
