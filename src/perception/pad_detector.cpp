@@ -238,6 +238,8 @@ std::string PadDetectorParams::validate() const {
   if (!(refine_rejected_below_b_px >= 0)) return "refine_rejected_below_b_px must be >= 0";
   if (!(give_up_below_score >= -2 && give_up_below_score <= 1))
     return "give_up_below_score must be in [-2, 1]";
+  if (!(give_up_small_below_score >= -2 && give_up_small_below_score <= 1))
+    return "give_up_small_below_score must be in [-2, 1]";
   if (!(refine_rejected_min_score >= -1 && refine_rejected_min_score <= 1))
     return "refine_rejected_min_score must be in [-1, 1]";
   if (!(refine_accept_min_score >= -1 && refine_accept_min_score <= 1))
@@ -368,8 +370,9 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       auto tm = Clock::now();
       std::vector<int> order(ranked.size());
       for (size_t k = 0; k < ranked.size(); ++k) order[k] = ranked[k].solution_index;
-      const double give_up =
-          el.b >= params_.refine_rejected_below_b_px ? params_.give_up_below_score : -2.0;
+      const double give_up = el.b >= params_.refine_rejected_below_b_px
+                                 ? params_.give_up_below_score
+                                 : params_.give_up_small_below_score;
       LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward, order, give_up);
       // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).

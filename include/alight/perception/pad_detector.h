@@ -83,6 +83,11 @@ struct PadDetectorParams {
   /// b >= 8 px recall fell to 97.7-98.2 %; with it at 0.3 for every candidate, seed 3's 5-8 px
   /// recall fell 87.8 -> 86.8 %.
   double give_up_below_score = 0.3;
+  /// The same for the candidates under refine_rejected_below_b_px, with a lower score (below the
+  /// refinement's refine_rejected_min_score, so that one solution near it still gets the other
+  /// matched). eval detect --n 1500, seeds 1-5: every figure identical; bench detect --frames
+  /// 100: match 0.99 -> 0.87-0.89 ms, total 2.92 -> 2.71-2.80 ms (two alternating pairs).
+  double give_up_small_below_score = 0.2;
   double refine_rejected_below_b_px = 10.0;  ///< px
   double refine_rejected_min_score = 0.25;   ///< NCC
   /// The refined candidate is accepted only with at least this NCC (above the matcher's
