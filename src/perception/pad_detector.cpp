@@ -368,12 +368,15 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // preferred one first; the other is left when that one is hopeless
       // (PadDetectorParams::give_up_below_score).
       auto tm = Clock::now();
-      std::vector<int> order(ranked.size());
-      for (size_t k = 0; k < ranked.size(); ++k) order[k] = ranked[k].solution_index;
+      // (conic_pose gives 0 or 2 solutions: no allocation per candidate for their order.)
+      std::array<int, 2> order{};
+      const size_t n_order = std::min(ranked.size(), order.size());
+      for (size_t k = 0; k < n_order; ++k) order[k] = ranked[k].solution_index;
       const double give_up = el.b >= params_.refine_rejected_below_b_px
                                  ? params_.give_up_below_score
                                  : params_.give_up_small_below_score;
-      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward, order, give_up);
+      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward,
+                                          std::span<const int>(order.data(), n_order), give_up);
       // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
       if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&

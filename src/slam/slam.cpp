@@ -261,7 +261,8 @@ struct MonocularSlam::Impl {
     int tries = 0;
     std::optional<KfRelativePose> located;
     bool done = false;  ///< applied, or given up
-    /// Applied to the current map: the map -> odom similarity pivots on it (output_pose).
+    /// Applied to the current map (so located): the map -> odom similarity pivots on it
+    /// (output_pose).
     bool applied = false;
   };
   std::optional<FirstView> first_view;
@@ -1452,12 +1453,19 @@ struct MonocularSlam::Impl {
   /// Re-anchors map -> odom on the located first view: its camera pose in odom is known
   /// (T_odom_cam0), its pose in the map too (T_cam0_map), so
   ///   R_odom_map = R_odom_cam0 R_cam0_map,  t_odom_map = c_odom_cam0 - R_odom_map s c_map_cam0.
+  /// t_odom_map that puts the located first view at its known odom centre, through R_odom_map
+  /// and the current scale.
+  Eigen::Vector3d first_view_translation(const Eigen::Matrix3d& R_odom_map_new) const {
+    const FirstView& fv = *first_view;
+    return fv.T_odom_cam.translation() -
+           R_odom_map_new * (current_scale() * centre_of(current_map_pose(*fv.located)));
+  }
   void apply_first_view() {
     FirstView& fv = *first_view;
     fv.done = true;
     const Eigen::Isometry3d T_cam0_map = current_map_pose(*fv.located);
     const Eigen::Matrix3d R_new = fv.T_odom_cam.linear() * T_cam0_map.linear();
-    const Eigen::Vector3d t_new = fv.T_odom_cam.translation() - R_new * (current_scale() * centre_of(T_cam0_map));
+    const Eigen::Vector3d t_new = first_view_translation(R_new);
     const Eigen::Vector3d c_now = centre_of(T_cam_map);
     const Eigen::Vector3d old_c = R_odom_map * (current_scale() * c_now) + t_odom_map;
     const Eigen::Vector3d new_c = R_new * (current_scale() * c_now) + t_new;
@@ -1481,10 +1489,8 @@ struct MonocularSlam::Impl {
     if (first_view && first_view->located && !first_view->done && !integrating) apply_first_view();
     // Once anchored, the map -> odom similarity pivots on the first view, not on the map's
     // origin: a new scale estimate keeps the first view at its known pose (see apply_first_view).
-    if (first_view && first_view->applied && first_view->located && !integrating)
-      t_odom_map =
-          first_view->T_odom_cam.translation() -
-          R_odom_map * (current_scale() * centre_of(current_map_pose(*first_view->located)));
+    if (first_view && first_view->applied && !integrating)
+      t_odom_map = first_view_translation(R_odom_map);
     const Eigen::Isometry3d T_odom_body = odom_body_from_map(T_cam_map);
     if (!p.integrate_output) return T_odom_body;
     Eigen::Isometry3d T_odom_cam = T_odom_body * mount.T_body_cam;
