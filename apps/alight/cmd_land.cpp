@@ -104,7 +104,8 @@ int run_land(const LandArgs& a) {
   if (a.drone != "sim") {
     if (a.camera_misalignment_deg != 0)
       return fail("--camera-misalignment-deg: only for the simulator (a real drone's cameras are where they are)");
-    if (a.drone.rfind("ardrone://", 0) == 0) return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam});
+    if (a.drone.rfind("ardrone://", 0) == 0)
+      return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam, a.record});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
   }
   std::optional<Envelope> envelope;
@@ -236,7 +237,11 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
                   "seed; the estimator assumes the nominal mount)")
       ->capture_default_str();
   cmd->add_flag("--search", a->search, "turn in place when the pad is not in view at the start");
-  cmd->add_option("--record", a->record, "simulator: record the flight (navdata, frames, truth, commands) for `alight slam --recording`");
+  cmd->add_option(
+      "--record", a->record,
+      "record the flight into this folder for `alight slam --recording`: the simulator's navdata, "
+      "frames, "
+      "truth and commands, or a real drone's raw link traffic (as `alight ardrone record`)");
   cmd->add_flag("--no-slam", a->no_slam, "fly without the monocular SLAM (navdata and pad sightings only)");
   cmd->add_flag("--json", a->json, "print the result as one JSON object");
   cmd->add_option("--report", a->report, "report folder (trajectory plot, key frames, flight log)")->capture_default_str();

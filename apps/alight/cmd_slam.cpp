@@ -1,5 +1,9 @@
 // `alight slam`: the monocular SLAM on a recording's forward-camera frames and navdata, with the
 // trajectory error against the recording's ground truth (no alignment but the known start).
+// The recording is a simulated one (`alight sim --record`, `alight land --record`) or a real
+// drone's raw link traffic (`alight ardrone record`, `alight land --drone ... --record`), whose
+// video is decoded as it is replayed; a real drone's has no truth, so only the SLAM's own
+// figures are printed and the trajectory is in odom (the start on the floor, the start heading).
 #include <fmt/format.h>
 
 #include <Eigen/Geometry>
@@ -7,6 +11,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <optional>
@@ -19,6 +24,7 @@
 #include "alight/slam/slam.h"
 #include "cli_util.h"
 #include "command.h"
+#include "recording_meta.h"
 
 namespace alight::cli {
 namespace {
@@ -57,20 +63,120 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-int run_slam(const SlamArgs& a) {
-  if (ardrone::is_flight_recording_dir(a.recording))
-    return fail(fmt::format(
-        "{}: a raw AR.Drone 2.0 recording (alight ardrone record); decode it first with "
-        "`alight ardrone export {} --out DIR`, then run alight slam --recording DIR",
-        a.recording, a.recording));
-  auto rec = load_recording(a.recording);
-  if (!rec) return fail(rec.error());
+/// A recording's forward-camera frames, handed to `on_frame` with every navdata message that
+/// arrived before each of them handed to `on_navdata` first (the order the live pipeline sees).
+/// Either an `alight sim --record` folder (frames.csv + PNGs) or a raw `alight ardrone record`
+/// folder, whose H.264 video is decoded as it is replayed (nothing is written to disk).
+struct FrameStream {
+  std::function<void(const NavdataMessage&)> on_navdata;
+  /// Returns an error to stop the run.
+  std::function<Status(const VideoFrame&)> on_frame;
+};
+
+struct StreamSummary {
+  std::size_t frames = 0;   ///< forward-camera frames handed on
+  std::size_t navdata = 0;  ///< navdata messages handed on
+  std::string source;       ///< one line: what was read
+};
+
+Result<StreamSummary> stream_sim_recording(const std::string& dir, const Recording& rec,
+                                           const CameraInfo& cam, const FrameStream& out) {
   std::vector<RecordedFrame> frames;
-  for (const auto& f : rec->frames)
+  for (const auto& f : rec.frames)
     if (f.camera == CameraId::kFront) frames.push_back(f);
-  if (frames.empty()) return fail(fmt::format("{}: no forward-camera frames", a.recording));
+  if (frames.empty()) return make_error(fmt::format("{}: no forward-camera frames", dir));
   std::stable_sort(frames.begin(), frames.end(),
                    [](const RecordedFrame& x, const RecordedFrame& y) { return x.t_arrival_ns < y.t_arrival_ns; });
+  std::vector<NavdataMessage> navdata = rec.navdata;
+  std::stable_sort(navdata.begin(), navdata.end(),
+                   [](const NavdataMessage& x, const NavdataMessage& y) {
+                     return x.t_arrival_ns < y.t_arrival_ns;
+                   });
+  StreamSummary sum;
+  std::size_t nav = 0;
+  for (const RecordedFrame& rf : frames) {
+    for (; nav < navdata.size() && navdata[nav].t_arrival_ns <= rf.t_arrival_ns; ++nav)
+      out.on_navdata(navdata[nav]);
+    VideoFrame f;
+    f.t_capture_ns = rf.t_capture_ns;
+    f.t_arrival_ns = rf.t_arrival_ns;
+    f.frame_number = rf.frame_number;
+    f.camera = rf.camera;
+    if (!std::filesystem::exists(rf.path))
+      return make_error(fmt::format("{}: missing frame image", rf.path));
+    f.image = cv::imread(rf.path, cv::IMREAD_GRAYSCALE);
+    if (f.image.empty())
+      return make_error(fmt::format("{}: not a readable image (corrupt PNG?)", rf.path));
+    if (f.image.cols != cam.width || f.image.rows != cam.height)
+      return make_error(fmt::format("{}: {}x{} image, the calibration is {}x{}", rf.path,
+                                    f.image.cols, f.image.rows, cam.width, cam.height));
+    if (auto st = out.on_frame(f); !st) return make_error(st.error());
+    ++sum.frames;
+  }
+  sum.navdata = nav;
+  sum.source = fmt::format("{} forward frames and {} navdata messages (alight sim --record layout)",
+                           sum.frames, sum.navdata);
+  return sum;
+}
+
+Result<StreamSummary> stream_flight_recording(const std::string& dir, const CameraInfo& cam,
+                                              const FrameStream& out) {
+  auto rec = ardrone::load_flight_recording(dir);
+  if (!rec) return make_error(rec.error());
+  if (rec->video.empty()) return make_error(fmt::format("{}: the recording has no video", dir));
+  ardrone::ReplayParams rp;
+  rp.decoder.initial_camera = recording_start_camera(dir);
+  StreamSummary sum;
+  std::string error;
+  std::size_t bottom_frames = 0;
+  ardrone::ReplaySink sink;
+  sink.navdata = [&](const ardrone::DecodedNavdata& n, TimeNs) {
+    if (!error.empty() || !n.message) return;
+    out.on_navdata(*n.message);
+    ++sum.navdata;
+  };
+  sink.frame = [&](VideoFrame f) {
+    if (!error.empty()) return;
+    if (f.camera != CameraId::kFront) {
+      ++bottom_frames;
+      return;
+    }
+    if (f.image.cols != cam.width || f.image.rows != cam.height) {
+      error = fmt::format("{}: frame {} is {}x{}, the calibration is {}x{}", dir, f.frame_number,
+                          f.image.cols, f.image.rows, cam.width, cam.height);
+      return;
+    }
+    if (auto st = out.on_frame(f); !st) error = st.error();
+    ++sum.frames;
+  };
+  auto st = ardrone::replay_flight_recording(*rec, rp, sink);
+  if (!st) return make_error(st.error());
+  if (!error.empty()) return make_error(error);
+  if (sum.frames == 0)
+    return make_error(
+        fmt::format("{}: no forward-camera frame decoded ({} bottom-camera frames, {} PaVE frames)",
+                    dir, bottom_frames, st->pave.frames));
+  sum.source = fmt::format(
+      "{} forward frames decoded ({} bottom-camera frames skipped, {} dropped at camera switches, "
+      "{} PaVE bytes "
+      "skipped) and {} navdata messages ({} bad checksums) from the raw recording",
+      sum.frames, bottom_frames, st->decoder.frames_dropped, st->pave.bytes_skipped, sum.navdata,
+      st->decoder.navdata.bad_checksums);
+  return sum;
+}
+
+int run_slam(const SlamArgs& a) {
+  std::error_code ec;
+  if (!std::filesystem::is_directory(a.recording, ec))
+    return fail(fmt::format("{}: no such folder", a.recording));
+  const bool raw = ardrone::is_flight_recording_dir(a.recording);
+  // A raw recording has no ground truth; a simulated one is read whole first (its truth).
+  Recording rec;
+  if (!raw) {
+    auto r = load_recording(a.recording);
+    if (!r) return fail(r.error());
+    rec = std::move(*r);
+  }
   auto cam = load_camera_info(a.calib.empty() ? default_calibration_path(CameraId::kFront) : a.calib);
   if (!cam) return fail(cam.error());
   slam::SlamParams params;
@@ -93,16 +199,14 @@ int run_slam(const SlamArgs& a) {
   int landpad_frames = 0;
   // The prior: navdata dead reckoning in odom, anchored at the known start (the origin).
   slam::NavdataOdometry prior;
-  std::vector<NavdataMessage> navdata = rec->navdata;
-  std::stable_sort(navdata.begin(), navdata.end(),
-                   [](const NavdataMessage& x, const NavdataMessage& y) { return x.t_arrival_ns < y.t_arrival_ns; });
+  std::optional<NavdataMessage> newest_navdata;
 
   // World <- odom from the truth at the start: odom's origin is the start position on the floor
   // plane (z is the height above the floor), its yaw 0 the start heading.
-  const bool have_truth = !rec->truth.empty();
+  const bool have_truth = !rec.truth.empty();
   Eigen::Isometry3d T_world_odom = Eigen::Isometry3d::Identity();
   if (have_truth) {
-    const auto& s0 = rec->truth.front().state;
+    const auto& s0 = rec.truth.front().state;
     T_world_odom.linear() = Eigen::AngleAxisd(s0.attitude_rad.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     T_world_odom.translation() = Eigen::Vector3d(s0.p_world_m.x(), s0.p_world_m.y(), 0.0);
   }
@@ -111,7 +215,8 @@ int run_slam(const SlamArgs& a) {
   if (!a.trajectory.empty()) {
     traj.open(a.trajectory);
     if (!traj) return fail(fmt::format("{}: cannot write the trajectory", a.trajectory));
-    traj << "# timestamp tx ty tz qx qy qz qw (s, m, world frame; alight slam " << a.recording << ")\n";
+    traj << "# timestamp tx ty tz qx qy qz qw (s, m, " << (have_truth ? "world" : "odom")
+         << " frame; alight slam " << a.recording << ")\n";
   }
   struct Row {
     TimeNs t;
@@ -124,32 +229,27 @@ int run_slam(const SlamArgs& a) {
   // fuses) against the truth: their error per axis, and the error's share of the motion.
   double disp_err_sq = 0, disp_true_len = 0, disp_err_len = 0;
   int disp_n = 0;
-  std::size_t nav = 0;
+  std::size_t frame_count = 0;
+  const std::size_t total_frames =
+      raw ? 0
+          : static_cast<std::size_t>(
+                std::count_if(rec.frames.begin(), rec.frames.end(),
+                              [](const RecordedFrame& f) { return f.camera == CameraId::kFront; }));
   const bool progress = !a.json && !a.quiet;
-  for (std::size_t i = 0; i < frames.size(); ++i) {
-    const RecordedFrame& rf = frames[i];
-    while (nav < navdata.size() && navdata[nav].t_arrival_ns <= rf.t_arrival_ns) {
-      slam.add_navdata(navdata[nav]);
-      prior.add(navdata[nav]);
-      ++nav;
-    }
-    VideoFrame f;
-    f.t_capture_ns = rf.t_capture_ns;
-    f.t_arrival_ns = rf.t_arrival_ns;
-    f.frame_number = rf.frame_number;
-    f.camera = rf.camera;
-    if (!std::filesystem::exists(rf.path)) return fail(fmt::format("{}: missing frame image", rf.path));
-    f.image = cv::imread(rf.path, cv::IMREAD_GRAYSCALE);
-    if (f.image.empty()) return fail(fmt::format("{}: not a readable image (corrupt PNG?)", rf.path));
-    if (f.image.cols != cam->width || f.image.rows != cam->height)
-      return fail(fmt::format("{}: {}x{} image, the calibration is {}x{}", rf.path, f.image.cols, f.image.rows,
-                              cam->width, cam->height));
+  FrameStream stream;
+  stream.on_navdata = [&](const NavdataMessage& m) {
+    slam.add_navdata(m);
+    prior.add(m);
+    newest_navdata = m;
+  };
+  stream.on_frame = [&](const VideoFrame& f) -> Status {
+    ++frame_count;
     std::optional<Eigen::Isometry3d> T_prior;
-    if (auto s = prior.at(rf.t_capture_ns)) T_prior = s->T_odom_body();
+    if (auto s = prior.at(f.t_capture_ns)) T_prior = s->T_odom_body();
     const slam::SlamOutput o = slam.track(f, T_prior);
     if (detector) {
       DetectContext ctx;
-      if (nav > 0) ctx.attitude = navdata[nav - 1].attitude_rad;  // the newest arrived by now
+      if (newest_navdata) ctx.attitude = newest_navdata->attitude_rad;  // the newest arrived by now
       const DetectResult d = detector->detect(f.image, ctx);
       if (!d.detections.empty()) {
         slam.add_landpad_observation(f.t_capture_ns, d.detections.front().center_cam_m);
@@ -160,13 +260,15 @@ int run_slam(const SlamArgs& a) {
     if (tracked) {
       tracking_ms.push_back(o.tracking_ms);
       const Eigen::Isometry3d T_world_body = T_world_odom * o.T_odom_body;
-      const Eigen::Vector3d p_true = have_truth ? truth_position(rec->truth, rf.t_capture_ns) : Eigen::Vector3d::Zero();
-      const Eigen::Vector3d c_true =
-          have_truth ? truth_camera_centre(rec->truth, rf.t_capture_ns, mount) : Eigen::Vector3d::Zero();
-      rows.push_back({rf.t_capture_ns, T_world_body.translation(), p_true, o.T_map_cam.translation(), c_true,
-                      o.scale_m_per_unit});
+      const Eigen::Vector3d p_true =
+          have_truth ? truth_position(rec.truth, f.t_capture_ns) : Eigen::Vector3d::Zero();
+      const Eigen::Vector3d c_true = have_truth
+                                         ? truth_camera_centre(rec.truth, f.t_capture_ns, mount)
+                                         : Eigen::Vector3d::Zero();
+      rows.push_back({f.t_capture_ns, T_world_body.translation(), p_true, o.T_map_cam.translation(),
+                      c_true, o.scale_m_per_unit});
       if (have_truth && o.metric && o.displacement_anchor && o.displacement_from_ns >= 0) {
-        const Eigen::Vector3d d_true = p_true - truth_position(rec->truth, o.displacement_from_ns);
+        const Eigen::Vector3d d_true = p_true - truth_position(rec.truth, o.displacement_from_ns);
         const Eigen::Vector3d err = T_world_odom.linear() * o.displacement_odom_m - d_true;
         disp_err_sq += err.squaredNorm() / 3.0;
         disp_err_len += err.norm();
@@ -176,14 +278,22 @@ int run_slam(const SlamArgs& a) {
       if (traj) {
         const Eigen::Quaterniond q(T_world_body.linear());
         const Eigen::Vector3d& t = T_world_body.translation();
-        traj << fmt::format("{:.6f} {:.5f} {:.5f} {:.5f} {:.6f} {:.6f} {:.6f} {:.6f}\n", ns_to_s(rf.t_capture_ns), t.x(),
-                            t.y(), t.z(), q.x(), q.y(), q.z(), q.w());
+        traj << fmt::format("{:.6f} {:.5f} {:.5f} {:.5f} {:.6f} {:.6f} {:.6f} {:.6f}\n",
+                            ns_to_s(f.t_capture_ns), t.x(), t.y(), t.z(), q.x(), q.y(), q.z(),
+                            q.w());
       }
     }
-    if (progress && (i + 1) % 100 == 0)
-      fmt::print(stderr, "[{:6.2f} s] frame {}/{}: {}, {} inliers, scale {:.3f} m/unit\n", ns_to_s(rf.t_capture_ns),
-                 i + 1, frames.size(), slam::to_string(o.quality), o.inliers, o.scale_m_per_unit);
-  }
+    if (progress && frame_count % 100 == 0)
+      fmt::print(stderr, "[{:6.2f} s] frame {}{}: {}, {} inliers, scale {:.3f} m/unit\n",
+                 ns_to_s(f.t_capture_ns), frame_count,
+                 total_frames > 0 ? fmt::format("/{}", total_frames) : std::string(),
+                 slam::to_string(o.quality), o.inliers, o.scale_m_per_unit);
+    return Ok{};
+  };
+  auto streamed = raw ? stream_flight_recording(a.recording, *cam, stream)
+                      : stream_sim_recording(a.recording, rec, *cam, stream);
+  if (!streamed) return fail(streamed.error());
+  const std::size_t frames = streamed->frames;
   const slam::SlamStats& st = slam.stats();
 
   // Absolute trajectory error (no alignment but the known start) and the scale error after 3 s.
@@ -238,31 +348,38 @@ int run_slam(const SlamArgs& a) {
   }
   const double t_med = median(tracking_ms);
   if (a.json) {
-    nlohmann::json j{{"frames", frames.size()},
-                     {"ate_rmse_m", ate ? nlohmann::json(round_to(*ate, 5)) : nlohmann::json(nullptr)},
-                     {"scale_error", scale_error ? nlohmann::json(round_to(*scale_error, 5)) : nlohmann::json(nullptr)},
-                     {"scale_error_frames", scale_error_frames},
-                     {"scale_error_global",
-                      scale_error_global ? nlohmann::json(round_to(*scale_error_global, 5)) : nlohmann::json(nullptr)},
-                     {"displacement_error_rms_m",
-                      disp_n > 0 ? nlohmann::json(round_to(std::sqrt(disp_err_sq / disp_n), 5)) : nlohmann::json(nullptr)},
-                     {"displacement_error_rel",
-                      disp_true_len > 0 ? nlohmann::json(round_to(disp_err_len / disp_true_len, 4)) : nlohmann::json(nullptr)},
-                     {"first_view_anchored", st.first_view_anchored},
-                     {"tracking_ms_median", round_to(t_med, 3)},
-                     {"lost_frames", st.lost_frames},
-                     {"tracked_frames", rows.size()},
-                     {"landpad_frames", landpad_frames},
-                     {"landpad_pairs", st.landpad_pairs},
-                     {"premap_landpad_pairs", st.premap_landpad_pairs},
-                     {"keyframes", st.keyframes_created},
-                     {"relocalisations", st.relocalisations},
-                     {"mapping_ms_mean", round_to(st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, 3)}};
+    nlohmann::json j{
+        {"frames", frames},
+        {"ate_rmse_m", ate ? nlohmann::json(round_to(*ate, 5)) : nlohmann::json(nullptr)},
+        {"scale_error",
+         scale_error ? nlohmann::json(round_to(*scale_error, 5)) : nlohmann::json(nullptr)},
+        {"scale_error_frames", scale_error_frames},
+        {"scale_error_global", scale_error_global ? nlohmann::json(round_to(*scale_error_global, 5))
+                                                  : nlohmann::json(nullptr)},
+        {"displacement_error_rms_m",
+         disp_n > 0 ? nlohmann::json(round_to(std::sqrt(disp_err_sq / disp_n), 5))
+                    : nlohmann::json(nullptr)},
+        {"displacement_error_rel", disp_true_len > 0
+                                       ? nlohmann::json(round_to(disp_err_len / disp_true_len, 4))
+                                       : nlohmann::json(nullptr)},
+        {"first_view_anchored", st.first_view_anchored},
+        {"tracking_ms_median", round_to(t_med, 3)},
+        {"lost_frames", st.lost_frames},
+        {"tracked_frames", rows.size()},
+        {"landpad_frames", landpad_frames},
+        {"landpad_pairs", st.landpad_pairs},
+        {"premap_landpad_pairs", st.premap_landpad_pairs},
+        {"keyframes", st.keyframes_created},
+        {"relocalisations", st.relocalisations},
+        {"mapping_ms_mean", round_to(st.ba_runs > 0 ? st.mapping_ms_total / st.ba_runs : 0.0, 3)}};
     fmt::print("{}\n", j.dump());
     return 0;
   }
-  fmt::print("alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} initialisations\n",
-             frames.size(), rows.size(), st.lost_frames, st.relocalisations, st.initialisations);
+  fmt::print("alight slam: {}\n", streamed->source);
+  fmt::print(
+      "alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} "
+      "initialisations\n",
+      frames, rows.size(), st.lost_frames, st.relocalisations, st.initialisations);
   if (detector)
     fmt::print("landpad: verified in {} frames, {} scale pairs from it ({} from sightings before the map)\n",
                landpad_frames, st.landpad_pairs, st.premap_landpad_pairs);
@@ -286,14 +403,20 @@ int run_slam(const SlamArgs& a) {
   if (scale_error_global)
     fmt::print("scale error after 3 s against one scale for the whole flight: mean {:.2f} %\n", 100 * *scale_error_global);
   if (st.first_view_anchored) fmt::print("map re-anchored on the first view (moved {:.1f} cm)\n", 100 * st.anchor_shift_m);
-  if (!a.trajectory.empty()) fmt::print("trajectory (TUM format, world frame) in {}\n", a.trajectory);
+  if (!a.trajectory.empty())
+    fmt::print("trajectory (TUM format, {} frame) in {}\n", have_truth ? "world" : "odom",
+               a.trajectory);
   return 0;
 }
 
 const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* run) {
   auto a = std::make_shared<SlamArgs>();
   auto* cmd = app.add_subcommand("slam", "Monocular SLAM on a recording's forward frames: trajectory and scale error");
-  cmd->add_option("--recording", a->recording, "folder written by `alight sim --record`")->required();
+  cmd->add_option(
+         "--recording", a->recording,
+         "folder written by `alight sim --record` or `alight land --record`, or a raw AR.Drone 2.0 "
+         "recording of `alight ardrone record` (decoded as it is read)")
+      ->required();
   cmd->add_option("--calib", a->calib, "forward camera_info YAML (default: the shipped calibration)");
   cmd->add_option("--trajectory", a->trajectory, "write the poses here (TUM: t tx ty tz qx qy qz qw, world frame)");
   cmd->add_flag("--json", a->json,

@@ -9,13 +9,17 @@
 
 #include <atomic>
 #include <csignal>
+#include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "alight/ardrone/driver.h"
+#include "alight/ardrone/flight_recording.h"
 #include "alight/drone/link_guard.h"
 #include "alight/mission/runner.h"
 #include "cli_util.h"
 #include "command.h"
+#include "recording_meta.h"
 
 namespace alight::cli {
 namespace {
@@ -72,8 +76,42 @@ int run_land_ardrone(const LandArdroneArgs& a) {
     fmt::print(live, "alight land: AR.Drone 2.0 at {}, connecting...\n", address->to_url());
   ardrone::DriverParams dp;
   dp.address = *address;
+  // The recorder is declared before the driver so that it outlives it: the driver's threads
+  // (and its last AT datagrams, the landing's) stop before the files close. Its meta.json is
+  // written now, so that a flight cut short still leaves a readable recording.
+  std::unique_ptr<ardrone::FlightRecorder> recorder;
+  if (!a.record.empty()) {
+    auto r = ardrone::FlightRecorder::open(a.record);
+    if (!r) return fail("--record: " + r.error());
+    recorder = std::move(*r);
+    const nlohmann::json meta = {{"format", "alight-ardrone-recording"},
+                                 {"version", 1},
+                                 {"drone", address->to_url()},
+                                 {"camera", to_string(dp.initial_camera)},
+                                 {"navdata_mode", dp.full_navdata ? "full" : "demo"},
+                                 {"started_utc", utc_now_iso()},
+                                 {"written_by", "alight land"}};
+    std::ofstream f(std::filesystem::path(a.record) / ardrone::recording_files::kMeta);
+    f << meta.dump(2) << "\n";
+    if (!f)
+      return fail(
+          fmt::format("--record: cannot write {}/{}", a.record, ardrone::recording_files::kMeta));
+    dp.tap = recorder->tap();
+  }
   auto connected = ardrone::ArdroneDrone::connect(dp);
-  if (!connected) return fail(connected.error());
+  if (!connected) {
+    if (recorder) {  // nothing worth keeping: remove what was created (the folder too, if now
+                     // empty)
+      recorder->close();
+      std::error_code ec;
+      for (const char* f : {ardrone::recording_files::kNavdata, ardrone::recording_files::kVideo,
+                            ardrone::recording_files::kVideoChunks,
+                            ardrone::recording_files::kAtCommands, ardrone::recording_files::kMeta})
+        std::filesystem::remove(std::filesystem::path(a.record) / f, ec);
+      if (std::filesystem::is_empty(a.record, ec)) std::filesystem::remove(a.record, ec);
+    }
+    return fail(connected.error());
+  }
   ardrone::ArdroneDrone& driver = **connected;
 
   g_interrupted = false;
@@ -152,6 +190,21 @@ int run_land_ardrone(const LandArdroneArgs& a) {
         st.navdata.accepted, st.navdata.duplicates, st.navdata.stale, st.navdata.bad_checksums,
         st.foreign_packets, st.navdata_delay_ms, st.frames_delivered, st.frames_dropped,
         st.video_delay_ms);
+  }
+  if (recorder) {
+    // Stop the driver's threads before the files close. Nothing uses the driver after this
+    // (`drone` and `runner` do not touch it when they are destroyed).
+    (*connected).reset();
+    recorder->close();
+    const ardrone::RecorderStats rs = recorder->stats();
+    if (!a.json)
+      fmt::print("recording: {} ({} navdata packets, {:.1f} MB of video, {} AT datagrams){}\n",
+                 a.record, rs.navdata_packets, static_cast<double>(rs.video_bytes) / 1e6,
+                 rs.at_datagrams,
+                 rs.write_error ? "; A WRITE FAILED, the recording is incomplete" : "");
+    if (rs.write_error)
+      return fail(
+          fmt::format("--record {}: a write failed; the recording is incomplete", a.record));
   }
   return believed_on_pad ? 0 : (out.aborted ? 2 : 3);
 }

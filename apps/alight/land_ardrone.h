@@ -12,6 +12,10 @@ struct LandArdroneArgs {
   std::string url;  ///< ardrone://HOST[:PORTBASE]
   bool json = false, quiet = false;
   bool slam = true;  ///< fuse the monocular SLAM on the forward camera
+  /// Non-empty: the flight's raw link traffic is recorded into this folder, in the format of
+  /// `alight ardrone record` (ardrone/flight_recording.h), for `alight slam --recording` and
+  /// `alight ardrone export`.
+  std::string record;
 };
 
 /// One line on the SLAM of a finished flight (nothing when it was off).
