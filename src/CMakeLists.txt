@@ -8,7 +8,7 @@ target_compile_features(alight_core INTERFACE cxx_std_20)
 add_subdirectory(core)
 
 # In dependency order.
-set(ALIGHT_MODULES camera render ellipse pose landpad perception drone sim estimation slam control mission scenario report ardrone ardrone_sim)
+set(ALIGHT_MODULES camera render ellipse pose landpad perception drone ardrone sim estimation slam control mission scenario report ardrone_sim)
 set(ALIGHT_SKIP_MODULES "" CACHE STRING "Modules to leave out of this build (for partial builds)")
 set(ALIGHT_PRESENT_MODULES "")
 foreach(module ${ALIGHT_MODULES})

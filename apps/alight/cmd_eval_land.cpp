@@ -17,6 +17,7 @@ struct EvalLandArgs {
   std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   int threads = 2;
   double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
+  int h264_kbps = 0;                     ///< SensorParams::video_h264_kbps
   bool json = false, ground = false, verbose = false, no_slam = false, no_baseline = false;
 };
 
@@ -40,6 +41,7 @@ int run_eval_land(const EvalLandArgs& a) {
   SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
   base.runner.use_slam = !a.no_slam;
   base.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
+  base.sim.sensors.video_h264_kbps = a.h264_kbps;
   if (auto e = base.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
   EvalLandParams p;
   p.runs = a.runs;
@@ -84,53 +86,59 @@ int run_eval_land(const EvalLandArgs& a) {
   for (const auto& r : s.per_run)
     if (r.result.aborted) aborts.push_back({{"seed", r.seed}, {"reason", r.result.abort_reason}});
   if (a.json) {
-    nlohmann::json j = {{"runs", s.runs},
-                        {"envelope", to_string(*env)},
-                        {"camera_misalignment_std_deg", a.camera_misalignment_deg},
-                        {"success_rate", round_to(s.success_rate, 4)},
-                        {"landing_error_mean_m", round_to(s.landing_error_mean_m, 4)},
-                        {"landing_error_std_m", round_to(s.landing_error_std_m, 4)},
-                        {"landing_error_p95_m", round_to(s.landing_error_p95_m, 4)},
-                        {"approach_error_mean_m", round_to(s.approach_error_mean_m, 4)},
-                        {"approach_error_navdata_only_mean_m",
-                         s.approach_error_navdata_only_mean_m >= 0 ? nlohmann::json(round_to(s.approach_error_navdata_only_mean_m, 4))
-                                                                   : nlohmann::json(nullptr)},
-                        {"approach_estimate_error_mean_m", round_to(s.approach_estimate_error_mean_m, 4)},
-                        {"approach_estimate_error_navdata_only_mean_m",
-                         s.approach_estimate_error_navdata_only_mean_m >= 0
-                             ? nlohmann::json(round_to(s.approach_estimate_error_navdata_only_mean_m, 4))
-                             : nlohmann::json(nullptr)},
-                        {"last_sighting_error_mean_m", round_to(s.last_sighting_error_mean_m, 4)},
-                        {"last_sighting_error_navdata_only_mean_m", optional_m(s.last_sighting_error_navdata_only_mean_m)},
-                        {"blind_distance_mean_m", round_to(s.blind_distance_mean_m, 3)},
-                        {"blind_distance_navdata_only_mean_m", optional_m(s.blind_distance_navdata_only_mean_m)},
-                        {"success_rate_navdata_only",
-                         s.success_rate_navdata_only >= 0 ? nlohmann::json(round_to(s.success_rate_navdata_only, 4))
-                                                          : nlohmann::json(nullptr)},
-                        {"slam", !a.no_slam},
-                        {"slam_fused_share", round_to(s.slam_fused_share, 4)},
-                        {"slam_lost_share", round_to(s.slam_lost_share, 4)},
-                        {"slam_max_ms", round_to(s.slam_max_ms, 2)},
-                        {"slam_scale_error_mean_abs", s.slam_scale_flights > 0 ? nlohmann::json(round_to(s.slam_scale_error_mean_abs, 4))
-                                                                               : nlohmann::json(nullptr)},
-                        {"slam_own_scale_error_mean_abs",
-                         s.slam_scale_flights > 0 ? nlohmann::json(round_to(s.slam_own_scale_error_mean_abs, 4))
-                                                  : nlohmann::json(nullptr)},
-                        {"time_to_land_mean_s", round_to(s.time_to_land_mean_s, 2)},
-                        {"aborts", aborts},
-                        {"off_pad_unreported", s.off_pad_unreported},
-                        {"max_cycle_ms", round_to(s.max_cycle_ms, 2)},
-                        {"max_cycle_cpu_ms", round_to(s.max_cycle_cpu_ms, 2)},
-                        {"cycles_over_deadline", s.cycles_over_deadline},
-                        {"slowest_cycle", slowest_cycle_json(s.slowest_cycle, s.slowest_cycle_seed)},
-                        {"perception_ms_median", round_to(s.perception_ms_median, 2)},
-                        {"perception_ms_max", round_to(s.perception_ms_max, 2)},
-                        {"perception_frames_dropped", s.perception_frames_dropped},
-                        {"wall_s", round_to(s.wall_s, 1)}};
+    nlohmann::json j = {
+        {"runs", s.runs},
+        {"envelope", to_string(*env)},
+        {"camera_misalignment_std_deg", a.camera_misalignment_deg},
+        {"video_h264_kbps", a.h264_kbps},
+        {"success_rate", round_to(s.success_rate, 4)},
+        {"landing_error_mean_m", round_to(s.landing_error_mean_m, 4)},
+        {"landing_error_std_m", round_to(s.landing_error_std_m, 4)},
+        {"landing_error_p95_m", round_to(s.landing_error_p95_m, 4)},
+        {"approach_error_mean_m", round_to(s.approach_error_mean_m, 4)},
+        {"approach_error_navdata_only_mean_m",
+         s.approach_error_navdata_only_mean_m >= 0
+             ? nlohmann::json(round_to(s.approach_error_navdata_only_mean_m, 4))
+             : nlohmann::json(nullptr)},
+        {"approach_estimate_error_mean_m", round_to(s.approach_estimate_error_mean_m, 4)},
+        {"approach_estimate_error_navdata_only_mean_m",
+         s.approach_estimate_error_navdata_only_mean_m >= 0
+             ? nlohmann::json(round_to(s.approach_estimate_error_navdata_only_mean_m, 4))
+             : nlohmann::json(nullptr)},
+        {"last_sighting_error_mean_m", round_to(s.last_sighting_error_mean_m, 4)},
+        {"last_sighting_error_navdata_only_mean_m",
+         optional_m(s.last_sighting_error_navdata_only_mean_m)},
+        {"blind_distance_mean_m", round_to(s.blind_distance_mean_m, 3)},
+        {"blind_distance_navdata_only_mean_m", optional_m(s.blind_distance_navdata_only_mean_m)},
+        {"success_rate_navdata_only", s.success_rate_navdata_only >= 0
+                                          ? nlohmann::json(round_to(s.success_rate_navdata_only, 4))
+                                          : nlohmann::json(nullptr)},
+        {"slam", !a.no_slam},
+        {"slam_fused_share", round_to(s.slam_fused_share, 4)},
+        {"slam_lost_share", round_to(s.slam_lost_share, 4)},
+        {"slam_max_ms", round_to(s.slam_max_ms, 2)},
+        {"slam_scale_error_mean_abs", s.slam_scale_flights > 0
+                                          ? nlohmann::json(round_to(s.slam_scale_error_mean_abs, 4))
+                                          : nlohmann::json(nullptr)},
+        {"slam_own_scale_error_mean_abs",
+         s.slam_scale_flights > 0 ? nlohmann::json(round_to(s.slam_own_scale_error_mean_abs, 4))
+                                  : nlohmann::json(nullptr)},
+        {"time_to_land_mean_s", round_to(s.time_to_land_mean_s, 2)},
+        {"aborts", aborts},
+        {"off_pad_unreported", s.off_pad_unreported},
+        {"max_cycle_ms", round_to(s.max_cycle_ms, 2)},
+        {"max_cycle_cpu_ms", round_to(s.max_cycle_cpu_ms, 2)},
+        {"cycles_over_deadline", s.cycles_over_deadline},
+        {"slowest_cycle", slowest_cycle_json(s.slowest_cycle, s.slowest_cycle_seed)},
+        {"perception_ms_median", round_to(s.perception_ms_median, 2)},
+        {"perception_ms_max", round_to(s.perception_ms_max, 2)},
+        {"perception_frames_dropped", s.perception_frames_dropped},
+        {"wall_s", round_to(s.wall_s, 1)}};
     fmt::print("{}\n", j.dump());
   } else {
     fmt::print("alight eval land: {} runs, envelope {}, seeds {}..{}, {:.0f} s on {} threads\n", s.runs,
                to_string(*env), a.seed, a.seed + s.runs - 1, s.wall_s, a.threads);
+    if (a.h264_kbps > 0) fmt::print("  frames through x264 at {} kbit/s and back\n", a.h264_kbps);
     if (a.camera_misalignment_deg > 0)
       fmt::print("  cameras mounted off the nominal mount by {:.2f} deg (std per axis, per flight)\n",
                  a.camera_misalignment_deg);
@@ -191,6 +199,11 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
   cmd->add_option("--envelope", a->envelope, "paper, wide (0.8-3 m) or far (3-5 m, in the hall scene)")->capture_default_str();
   cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str();
+  cmd->add_option("--h264", a->h264_kbps,
+                  "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
+                  "real drone's frames "
+                  "arrive (0: lossless frames)")
+      ->capture_default_str();
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "each camera mounted off its nominal mount by this much (std per axis, drawn per flight; the "
                   "estimator assumes the nominal mount)")

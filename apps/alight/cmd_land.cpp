@@ -27,6 +27,7 @@ struct LandArgs {
   std::uint64_t seed = 1;
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
   double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
+  int h264_kbps = 0;                     ///< SensorParams::video_h264_kbps
   bool search = false, json = false, no_report = false, quiet = false, no_slam = false;
 };
 
@@ -104,6 +105,8 @@ int run_land(const LandArgs& a) {
   if (a.drone != "sim") {
     if (a.camera_misalignment_deg != 0)
       return fail("--camera-misalignment-deg: only for the simulator (a real drone's cameras are where they are)");
+    if (a.h264_kbps != 0)
+      return fail("--h264: only for the simulator (a real drone's video is H.264 already)");
     if (a.drone.rfind("ardrone://", 0) == 0)
       return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam, a.record});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
@@ -122,6 +125,7 @@ int run_land(const LandArgs& a) {
   if (envelope) cfg = eval_run_config(cfg, *envelope, a.seed, false, nullptr);  // one flight of `alight eval land`
   if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
   cfg.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
+  cfg.sim.sensors.video_h264_kbps = a.h264_kbps;
   if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
@@ -232,6 +236,11 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");
   cmd->add_option("--envelope", a->envelope,
                   "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
+  cmd->add_option("--h264", a->h264_kbps,
+                  "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
+                  "real drone's frames "
+                  "arrive (0: lossless frames)")
+      ->capture_default_str();
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "simulator: each camera mounted off its nominal mount by this much (std per axis, drawn per "
                   "seed; the estimator assumes the nominal mount)")

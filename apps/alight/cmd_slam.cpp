@@ -17,6 +17,7 @@
 #include <optional>
 
 #include "alight/ardrone/flight_recording.h"
+#include "alight/ardrone/h264.h"
 #include "alight/camera/mount.h"
 #include "alight/perception/pad_detector.h"
 #include "alight/sim/recording.h"
@@ -36,6 +37,7 @@ struct SlamArgs {
   bool no_anchor = false, integrate = false;
   bool no_landpad = false;
   double pad_radius_m = PadDetectorParams{}.pad_radius_m;
+  int h264_kbps = 0;  ///< > 0: a simulated recording's frames go through x264 at this bitrate first
 };
 
 /// Truth body position at t (linear interpolation; held at the ends).
@@ -290,6 +292,31 @@ int run_slam(const SlamArgs& a) {
                  slam::to_string(o.quality), o.inliers, o.scale_m_per_unit);
     return Ok{};
   };
+  // What a real link does to the pictures: the simulated frames through the emulator's x264
+  // (baseline, zero latency, one IDR per second) and libavcodec's decoder, in stream order.
+  std::unique_ptr<ardrone::H264RoundTrip> codec;
+  std::size_t h264_lost = 0;
+  if (a.h264_kbps > 0) {
+    if (raw) return fail("--h264: the raw recording's video is H.264 already");
+    ardrone::H264EncoderParams ep;
+    ep.width = cam->width;
+    ep.height = cam->height;
+    ep.bitrate_bps = a.h264_kbps * 1000;
+    auto c = ardrone::H264RoundTrip::create(ep);
+    if (!c) return fail("--h264: " + c.error());
+    codec = std::move(*c);
+    stream.on_frame = [&, process = stream.on_frame](const VideoFrame& f) -> Status {
+      auto picture = codec->pass(f.image);
+      if (!picture) return make_error("--h264: " + picture.error());
+      if (picture->empty()) {  // zero latency gives one picture per frame; none: the frame is lost
+        ++h264_lost;
+        return Ok{};
+      }
+      VideoFrame g = f;
+      g.image = std::move(*picture);
+      return process(g);
+    };
+  }
   auto streamed = raw ? stream_flight_recording(a.recording, *cam, stream)
                       : stream_sim_recording(a.recording, rec, *cam, stream);
   if (!streamed) return fail(streamed.error());
@@ -376,6 +403,9 @@ int run_slam(const SlamArgs& a) {
     return 0;
   }
   fmt::print("alight slam: {}\n", streamed->source);
+  if (codec)
+    fmt::print("alight slam: frames through x264 at {} kbit/s first ({} lost in decoding)\n",
+               a.h264_kbps, h264_lost);
   fmt::print(
       "alight slam: {} forward frames, {} tracked, {} lost, {} relocalisations, {} "
       "initialisations\n",
@@ -431,6 +461,11 @@ const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* 
   cmd->add_flag("--no-landpad", a->no_landpad,
                 "do not detect the landpad (its metric size gives scale pairs, as in the mission)");
   cmd->add_option("--pad-radius", a->pad_radius_m, "the landpad's outer radius, m")->check(CLI::PositiveNumber);
+  cmd->add_option("--h264", a->h264_kbps,
+                  "a simulated recording's frames through x264 at this bitrate (kbit/s) first, as "
+                  "a real link "
+                  "delivers them (the emulator streams 1500)")
+      ->check(CLI::PositiveNumber);
   cmd->add_flag("--integrate", a->integrate, "odometry-style output once the scale is metric (SlamParams::integrate_output)");
   cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
 }};

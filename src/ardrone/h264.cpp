@@ -189,6 +189,7 @@ H264Encoder::~H264Encoder() = default;
 
 Result<std::unique_ptr<H264Encoder>> H264Encoder::create(const H264EncoderParams& params) {
   if (auto e = params.validate(); !e.empty()) return make_error(e);
+  if (params.quiet_ffmpeg_log) av_log_set_level(AV_LOG_QUIET);
   const AVCodec* codec = avcodec_find_encoder_by_name("libx264");
   if (!codec) return make_error("h264: libavcodec was built without libx264");
   auto impl = std::make_unique<Impl>();
@@ -252,6 +253,25 @@ Result<std::vector<H264Packet>> H264Encoder::encode(const cv::Mat& image) {
 }
 
 void H264Encoder::request_keyframe() { impl_->force_keyframe = true; }
+
+Result<std::unique_ptr<H264RoundTrip>> H264RoundTrip::create(const H264EncoderParams& params) {
+  auto e = H264Encoder::create(params);
+  if (!e) return make_error(e.error());
+  H264Decoder::Params dp;
+  dp.quiet_ffmpeg_log = params.quiet_ffmpeg_log;
+  auto d = H264Decoder::create(dp);
+  if (!d) return make_error(d.error());
+  return std::unique_ptr<H264RoundTrip>(new H264RoundTrip(std::move(*e), std::move(*d)));
+}
+
+Result<cv::Mat> H264RoundTrip::pass(const cv::Mat& picture) {
+  auto packets = encoder_->encode(picture);
+  if (!packets) return make_error(packets.error());
+  cv::Mat out;
+  for (const auto& pk : *packets)
+    for (auto& pic : decoder_->decode(pk.data)) out = std::move(pic);
+  return out;
+}
 
 Result<std::vector<H264Packet>> H264Encoder::flush() {
   const int r = avcodec_send_frame(impl_->ctx.get(), nullptr);

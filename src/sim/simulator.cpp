@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+#include <stdexcept>
+
+#include "alight/ardrone/h264.h"
 
 namespace alight {
 
@@ -11,6 +14,7 @@ std::string SensorParams::validate() const {
   if (!(navdata_rate_hz > 0 && sonar_rate_hz > 0 && camera_fps > 0)) return "sensor rates must be positive";
   if (navdata_delay_ms < 0 || video_delay_ms < 0 || command_delay_ms < 0 || camera_switch_ms < 0)
     return "delays must not be negative";
+  if (video_h264_kbps < 0) return "video_h264_kbps must be >= 0 (0: off)";
   if (!(camera_misalignment_std_deg >= 0 && camera_misalignment_std_deg <= 10))
     return "camera_misalignment_std_deg must be in [0, 10]";
   return {};
@@ -29,6 +33,17 @@ Simulator::Simulator(SimParams params, CameraInfo front, CameraInfo bottom,
       requested_camera_(params_.initial_camera),
       streaming_camera_(params_.initial_camera) {
   model_.reset(params_.start);
+  if (params_.sensors.video_h264_kbps > 0 && params_.render_frames) {
+    ardrone::H264EncoderParams ep;
+    ep.width = front_.width;
+    ep.height = front_.height;
+    ep.fps = static_cast<int>(std::lround(params_.sensors.camera_fps));
+    ep.keyframe_interval = ep.fps;
+    ep.bitrate_bps = params_.sensors.video_h264_kbps * 1000;
+    auto codec = ardrone::H264RoundTrip::create(ep);
+    if (!codec) throw std::runtime_error("simulator video: " + codec.error());
+    codec_ = std::move(*codec);
+  }
   std::normal_distribution<double> n01(0.0, 1.0);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
   // The magnetometer heading starts anywhere (ardrone2.md): an arbitrary offset per run.
@@ -199,6 +214,8 @@ void Simulator::emit_navdata() {
   pending_navdata_.push_back(std::move(m));
 }
 
+Simulator::~Simulator() = default;
+
 void Simulator::emit_frame() {
   if (t_ns_ < camera_ready_ns_) return;  // stream switching
   streaming_camera_ = requested_camera_;
@@ -210,6 +227,18 @@ void Simulator::emit_frame() {
   imager_->render(streaming_camera_, T_world_cam(streaming_camera_), f.image);
   ++frames_rendered_;
   apply_effects(f.image, streaming_camera_);
+  if (codec_) {
+    // The stream restarts with an IDR frame at a camera switch, as the drone's does.
+    if (codec_camera_ && *codec_camera_ != streaming_camera_) codec_->request_keyframe();
+    codec_camera_ = streaming_camera_;
+    auto picture = codec_->pass(f.image);
+    if (!picture) throw std::runtime_error("simulator video: " + picture.error());
+    if (picture->empty()) {  // zero latency gives one picture per frame; none: not delivered
+      ++frames_lost_in_codec_;
+      return;
+    }
+    f.image = std::move(*picture);
+  }
   f.t_arrival_ns = f.t_capture_ns + static_cast<TimeNs>(delay_ns(params_.sensors.video_delay_ms,
                                                                  params_.sensors.video_jitter_ms));
   if (!pending_frames_.empty())

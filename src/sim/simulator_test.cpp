@@ -132,6 +132,72 @@ TEST(Simulator, SwitchingCameraTakesTime) {
   EXPECT_GE(first_bottom - t_switch, ms_to_ns(400));
 }
 
+// A textured picture that moves with the camera (for the video codec): a checkerboard of 16 px
+// squares under a smooth ramp, shifted by the camera's position; the bottom camera's is brighter.
+class TexturedImager : public FlatImager {
+ public:
+  void render(CameraId id, const Eigen::Isometry3d& T_world_cam, cv::Mat& out) override {
+    out.create(360, 640, CV_8UC1);
+    const int dx = static_cast<int>(std::lround(200.0 * T_world_cam.translation().x()));
+    const int dy = static_cast<int>(std::lround(200.0 * T_world_cam.translation().y()));
+    for (int v = 0; v < out.rows; ++v)
+      for (int u = 0; u < out.cols; ++u) {
+        const bool dark = ((((u + dx) >> 4) + ((v + dy) >> 4)) & 1) != 0;
+        out.at<std::uint8_t>(v, u) = static_cast<std::uint8_t>((dark ? 40 : 140) + u / 8 +
+                                                               (id == CameraId::kBottom ? 60 : 0));
+      }
+  }
+};
+
+TEST(Simulator, VideoThroughTheCodecIsCloseToTheRenderedFramesAndSurvivesACameraSwitch) {
+  SimParams lossless = hovering_params();
+  SimParams coded = lossless;
+  coded.sensors.video_h264_kbps = 1500;
+  auto imager = std::make_shared<TexturedImager>();
+  Simulator a(lossless, test_camera(), test_camera(), imager),
+      b(coded, test_camera(), test_camera(), imager),
+      b2(coded, test_camera(), test_camera(), imager);
+  int frames = 0, bottom_frames = 0;
+  double worst_psnr = 1e9;
+  bool any_difference = false;
+  for (int i = 0; i < 60; ++i) {
+    const DroneCommand u{0.1, -0.2, 0.0, 0.0, false};  // drifting: the picture moves
+    a.set_command(u);
+    b.set_command(u);
+    b2.set_command(u);
+    if (i == 30) {
+      a.select_camera(CameraId::kBottom);
+      b.select_camera(CameraId::kBottom);
+      b2.select_camera(CameraId::kBottom);
+    }
+    const auto fa = a.spin(ms_to_ns(30)).frames, fb = b.spin(ms_to_ns(30)).frames,
+               fb2 = b2.spin(ms_to_ns(30)).frames;
+    ASSERT_EQ(fa.size(), fb.size());  // every frame is delivered, at the same times
+    ASSERT_EQ(fb.size(), fb2.size());
+    for (std::size_t k = 0; k < fa.size(); ++k) {
+      EXPECT_EQ(fa[k].t_capture_ns, fb[k].t_capture_ns);
+      EXPECT_EQ(fa[k].camera, fb[k].camera);
+      ASSERT_EQ(fb[k].image.size(), fa[k].image.size());
+      ASSERT_EQ(fb[k].image.type(), CV_8UC1);
+      EXPECT_EQ(cv::norm(fb[k].image, fb2[k].image, cv::NORM_INF), 0.0);  // deterministic
+      const double psnr = cv::PSNR(fa[k].image, fb[k].image);
+      worst_psnr = std::min(worst_psnr, psnr);
+      any_difference = any_difference || cv::norm(fa[k].image, fb[k].image, cv::NORM_INF) > 0;
+      ++frames;
+      if (fb[k].camera == CameraId::kBottom) {
+        ++bottom_frames;
+        EXPECT_NEAR(cv::mean(fb[k].image)[0], cv::mean(fa[k].image)[0],
+                    2.0);  // the bottom camera's picture
+      }
+    }
+  }
+  EXPECT_GT(frames, 35);
+  EXPECT_GT(bottom_frames, 10);
+  EXPECT_TRUE(any_difference);  // the codec is not a pass-through
+  EXPECT_GT(worst_psnr, 30.0);  // ... but at 1.5 Mbit/s close to the picture
+  EXPECT_EQ(b.frames_lost_in_codec(), 0u);
+}
+
 std::string log_of_run(std::uint64_t seed) {
   auto sim = make_sim(hovering_params(seed));
   std::ostringstream log;

@@ -58,6 +58,7 @@ struct H264EncoderParams {
   int keyframe_interval = 30;       ///< frames between IDR frames (GOP size)
   int bitrate_bps = 1'500'000;      ///< target bitrate
   std::string preset = "veryfast";  ///< x264 preset
+  bool quiet_ffmpeg_log = true;     ///< silence libavcodec's / libx264's own stderr messages
   /// An error message, or empty when valid.
   std::string validate() const;
 };
@@ -88,6 +89,24 @@ class H264Encoder {
   struct Impl;
   explicit H264Encoder(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
+};
+
+/// Pictures through x264 and back through libavcodec's decoder, in stream order: what a link
+/// delivers (the simulator's camera, SensorParams::video_h264_kbps, and `alight slam --h264`).
+class H264RoundTrip {
+ public:
+  static Result<std::unique_ptr<H264RoundTrip>> create(const H264EncoderParams& params);
+  /// The decoded picture (grey, CV_8UC1), or an empty Mat when the decoder gave none (the frame
+  /// is lost); an error only when the encoder failed.
+  Result<cv::Mat> pass(const cv::Mat& picture);
+  /// The next picture is an IDR frame (the drone restarts its stream at a camera switch).
+  void request_keyframe() { encoder_->request_keyframe(); }
+
+ private:
+  H264RoundTrip(std::unique_ptr<H264Encoder> e, std::unique_ptr<H264Decoder> d)
+      : encoder_(std::move(e)), decoder_(std::move(d)) {}
+  std::unique_ptr<H264Encoder> encoder_;
+  std::unique_ptr<H264Decoder> decoder_;
 };
 
 /// Sizes of the leading SPS and PPS NAL units of an Annex B access unit, start codes included

@@ -21,6 +21,9 @@
 #include "alight/sim/flight_model.h"
 
 namespace alight {
+namespace ardrone {
+class H264RoundTrip;
+}
 
 /// The simulator's eyes: renders the scene seen by a camera at a pose. Implemented over the
 /// render module; a seam so tests can use a cheap stand-in.
@@ -66,6 +69,11 @@ struct SensorParams {
   double image_noise_std = 2.5;       ///< grey levels
   double exposure_drift = 0.04;       ///< slow gain changes (relative std)
   double command_delay_ms = 25.0;     ///< ground station -> drone
+  /// > 0: every frame goes through x264 at this bitrate (kbit/s; baseline, zero latency, an IDR
+  /// frame every second and at every camera switch, as the emulator streams) and back through
+  /// libavcodec's decoder, as a real drone's frames reach the ground station; 0: the rendered
+  /// frame as it is (lossless).
+  int video_h264_kbps = 0;
   std::string validate() const;
 };
 
@@ -85,6 +93,7 @@ class Simulator final : public Drone {
   /// `imager` may be null when params.render_frames is false.
   Simulator(SimParams params, CameraInfo front, CameraInfo bottom,
             std::shared_ptr<SceneImager> imager);
+  ~Simulator() override;
 
   TimeNs now_ns() const override { return t_ns_; }
   void set_command(const DroneCommand& u) override;
@@ -105,6 +114,8 @@ class Simulator final : public Drone {
   /// Counters for tests and benchmarks.
   std::uint64_t frames_rendered() const { return frames_rendered_; }
   std::uint64_t navdata_sent() const { return navdata_seq_; }
+  /// Frames the video codec (SensorParams::video_h264_kbps) gave no picture for (not delivered).
+  std::uint64_t frames_lost_in_codec() const { return frames_lost_in_codec_; }
 
  private:
   enum class UplinkKind { kCommand, kTakeoff, kLand, kEmergency };
@@ -149,6 +160,10 @@ class Simulator final : public Drone {
 
   CameraId requested_camera_, streaming_camera_;
   TimeNs camera_ready_ns_ = 0;
+
+  std::unique_ptr<ardrone::H264RoundTrip> codec_;  ///< SensorParams::video_h264_kbps
+  std::optional<CameraId> codec_camera_;           ///< the camera of the last encoded frame
+  std::uint64_t frames_lost_in_codec_ = 0;
 };
 
 }  // namespace alight
