@@ -20,7 +20,8 @@ namespace {
 struct EvalArgs {
   int n = 1500;
   std::uint64_t seed = 1;
-  bool json = false, whole_image = false, no_degrade = false, diagnose_small = false;
+  bool json = false, whole_image = false, no_degrade = false, diagnose_small = false,
+       lighting = false;
   std::string scene = "cluttered", dump, frames_out;
   int threads = 2;
 };
@@ -195,6 +196,7 @@ int run_eval(const EvalArgs& a) {
   cfg.seed = a.seed;
   cfg.threads = a.threads;
   cfg.params.degrade = !a.no_degrade;
+  cfg.params.lighting = a.lighting;
   if (a.whole_image) cfg.detector.rectify_mode = RectifyMode::kWholeImage;
   cfg.diagnose_small = a.diagnose_small;
   if (!a.dump.empty()) {
@@ -296,6 +298,9 @@ const CommandRegistrar kRegistrar{
                     "step 7 with clusters, more regions, or on the true region?");
       cmd->add_flag("--whole-image", a->whole_image,
                     "Detector rectifies the whole image (RectifyMode::kWholeImage)");
+      cmd->add_flag(
+          "--lighting", a->lighting,
+          "uneven light too: a falloff across the frame and a shadow's edge across the pad");
       cmd->add_flag("--no-degrade", a->no_degrade,
                     "Clean renders (no blur, exposure, noise, JPEG)");
       cmd->callback([run, a] { *run = [a] { return run_eval(*a); }; });

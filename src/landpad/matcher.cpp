@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "alight/core/landpad_design.h"
 #include "alight/core/pad_yaw.h"
@@ -65,12 +67,29 @@ std::string LandpadMatchParams::validate() const {
     return "refine_range_deg must be in [0, 45]";
   if (!(refine_min_grey_ncc >= -1.0 && refine_min_grey_ncc <= 1.0))
     return "refine_min_grey_ncc must be in [-1, 1]";
+  if (!(flatten_half_r >= 0.0 && flatten_half_r <= 0.5))
+    return "flatten_half_r must be in [0, 0.5]";
+  if (!(flatten_blur_px >= 0.0)) return "flatten_blur_px must be >= 0";
+  if (!(flatten_min_b_px >= 0.0)) return "flatten_min_b_px must be >= 0";
   return {};
 }
 
 LandpadMatcher::LandpadMatcher(const LandpadMatchParams& params) : params_(params) {
   const int N = params_.patch_size_px;
   const double step = 2.0 * params_.patch_half_extent_r / N;  // units of r per patch pixel
+  // The pixels step 1 fills (the disc and a margin of 2.5 patch pixels), row by row as it does.
+  filled_.assign(static_cast<size_t>(N) * N, 0);
+  {
+    const double c0 = 0.5 * N - 0.5;
+    const double fill_radius2 = std::pow(1.0 + 2.5 * step, 2);
+    for (int i = 0; i < N; ++i) {
+      const double y = (c0 - i) * step;
+      const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));
+      const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
+      const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
+      for (int j = j_begin; j <= j_end; ++j) filled_[static_cast<size_t>(i) * N + j] = 1;
+    }
+  }
   // Step 0: the reference top view, 4x4 supersampled (antialiased), 1 = black.
   reference_.create(N, N, CV_32FC1);
   constexpr int kSs = 4;
@@ -252,6 +271,65 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   }
   if (outside > sampled / 4) return out;  // mostly off the image: nothing to verify
   out.evaluated = true;
+
+  // Step 1b (not in the paper): flatten uneven light, base /= its white level (the closing;
+  // LandpadMatchParams::flatten_half_r), rescaled by the white level's mean over the disc so that
+  // grey-level thresholds keep their meaning. Outside the filled disc base is 0: neutral for the
+  // max filter; those pixels are set to +inf for the min filter.
+  // The pad's smaller image scale at its centre (px per unit of r: about the ellipse's minor
+  // semi-axis b), the smaller singular value of the homography's Jacobian there.
+  double b_px = 0.0;
+  {
+    const Eigen::Matrix2d J =
+        (H.topLeftCorner<2, 2>() - qc.head<2>() * H.block<1, 2>(2, 0) / qc.z()) / qc.z();
+    const double e = 0.5 * (J.squaredNorm());
+    const double d = std::abs(J.determinant());
+    b_px = std::sqrt(std::max(0.0, e - std::sqrt(std::max(0.0, e * e - d * d))));
+  }
+  // The square grows by the blur a small pad may carry, in units of r (at most 0.45 r: some white
+  // of the interior is always within it).
+  const double half_r =
+      std::min(0.45, params_.flatten_half_r + params_.flatten_blur_px / std::max(1.0, b_px));
+  const int flatten_k =
+      params_.flatten_half_r > 0 ? static_cast<int>(std::lround(half_r / step)) : 0;
+  if (flatten_k >= 1 && b_px >= params_.flatten_min_b_px) {
+    // At half resolution (2 x 2 maxima: the white level is smooth but for a shadow's edge, which
+    // then lands within one patch pixel), a quarter of the pixels and half the square.
+    const int M = N / 2;
+    const int kh = std::max(1, static_cast<int>(std::lround(0.5 * flatten_k)));
+    thread_local cv::Mat pooled, white_half;
+    pooled.create(M, M, CV_32FC1);
+    thread_local std::vector<std::uint8_t> inside;
+    inside.assign(static_cast<size_t>(M) * M, 0);
+    for (int i = 0; i < M; ++i) {
+      float* prow = pooled.ptr<float>(i);
+      for (int j = 0; j < M; ++j) {
+        const size_t k0 = static_cast<size_t>(2 * i) * N + 2 * j, k1 = k0 + N;
+        prow[j] = std::max(std::max(base[k0], base[k0 + 1]), std::max(base[k1], base[k1 + 1]));
+        inside[static_cast<size_t>(i) * M + j] =
+            filled_[k0] | filled_[k0 + 1] | filled_[k1] | filled_[k1 + 1];
+      }
+    }
+    const cv::Mat kernel =
+        cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * kh + 1, 2 * kh + 1));
+    cv::dilate(pooled, white_half, kernel);
+    float* wh = white_half.ptr<float>();
+    for (int k = 0; k < M * M; ++k)
+      if (!inside[static_cast<size_t>(k)]) wh[k] = std::numeric_limits<float>::max();
+    cv::erode(white_half, white_half, kernel);
+    thread_local std::vector<float> white;
+    white.resize(static_cast<size_t>(N) * N);
+    for (int i = 0; i < N; ++i)
+      for (int j = 0; j < N; ++j) white[static_cast<size_t>(i) * N + j] = wh[(i / 2) * M + j / 2];
+    const float* w = white.data();
+    double mean_white = 0.0;
+    for (const int k : disc_idx_) mean_white += w[k];
+    mean_white /= static_cast<double>(disc_idx_.size());
+    for (int k = 0; k < N * N; ++k)
+      if (filled_[static_cast<size_t>(k)] && w[k] > 1.0f)
+        base[static_cast<size_t>(k)] =
+            std::min(255.0f, base[static_cast<size_t>(k)] * static_cast<float>(mean_white) / w[k]);
+  }
 
   // Step 2: Otsu's threshold over the disc (ring + interior: bimodal for any ringed marker).
   const auto otsu = landpad_steps::otsu_threshold(base.data(), disc_idx_);

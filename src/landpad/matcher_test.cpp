@@ -228,6 +228,61 @@ TEST(Matcher, SmallPadsStillMatch) {
   EXPECT_GE(ok, 85);
 }
 
+// A shadow's hard edge through the pad's centre (the light falls to `factor` on one side) and a
+// falloff to 0.6 across the frame: what a drone's own shadow or a window does to a printed pad.
+cv::Mat shade(const cv::Mat& img, double cx, double cy, double angle_rad, double factor) {
+  cv::Mat out(img.size(), CV_8UC1);
+  const double nx = std::sin(angle_rad), ny = -std::cos(angle_rad);
+  for (int v = 0; v < img.rows; ++v)
+    for (int u = 0; u < img.cols; ++u) {
+      const double side = (u - cx) * nx + (v - cy) * ny > 0 ? factor : 1.0;
+      const double falloff = 1.0 - 0.4 * u / (img.cols - 1.0);
+      out.at<std::uint8_t>(v, u) =
+          cv::saturate_cast<std::uint8_t>(img.at<std::uint8_t>(v, u) * side * falloff);
+    }
+  return out;
+}
+
+TEST(Matcher, ShadowAcrossThePadIsFlattenedAway) {
+  // Minor semi-axis >= 10 px, a shadow at 45 % of the light across the centre at any angle.
+  LandpadMatchParams raw_params;
+  raw_params.flatten_half_r = 0.0;  // the paper's Otsu on the patch as it is
+  const LandpadMatcher flattening, raw(raw_params);
+  std::mt19937 rng(404);
+  std::uniform_real_distribution<double> angle(0.0, 2.0 * kPi);
+  int n = 0, ok_flat = 0, ok_raw = 0;
+  std::vector<double> yaw_err;
+  while (n < 60) {
+    const auto v = test::random_forward_view(rng, kR, 75.0, 0.15);
+    const Eigen::Matrix3d K = test::rect_K(v.camera);
+    const Eigen::Matrix3d C = project_circle(K, v.R_cam_pad, v.p_pad_in_cam, kR);
+    const auto e = ellipse_from_conic(C);
+    if (e->b < 10.0) continue;
+    ++n;
+    test::RenderOptions ro;
+    ro.noise_sigma = 3.0;
+    ro.seed = static_cast<unsigned>(n);
+    const cv::Mat img =
+        shade(test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR, test::design_landpad, ro), e->cx,
+              e->cy, angle(rng), 0.45);
+    const auto sols = conic_pose(C, K, kR);
+    const Eigen::Vector3d f = forward_in_camera(v.camera);
+    const LandpadMatch m = flattening.match({img, nullptr}, K, sols, f);
+    ok_flat += m.is_landpad ? 1 : 0;
+    ok_raw += raw.match({img, nullptr}, K, sols, f).is_landpad ? 1 : 0;
+    if (m.is_landpad) yaw_err.push_back(yaw_error_deg(m.yaw_deg, pad_yaw_deg(v.R_cam_pad, f)));
+  }
+  std::sort(yaw_err.begin(), yaw_err.end());
+  std::printf(
+      "shadowed (b >= 10 px): %d / %d verified flattened, %d / %d as they are; yaw error median "
+      "%.2f deg\n",
+      ok_flat, n, ok_raw, n, yaw_err.empty() ? -1.0 : yaw_err[yaw_err.size() / 2]);
+  EXPECT_GE(ok_flat, 57);           // 95 %
+  EXPECT_LE(ok_raw, ok_flat - 10);  // the flattening is what does it
+  ASSERT_FALSE(yaw_err.empty());
+  EXPECT_LT(yaw_err[yaw_err.size() / 2], 1.0);
+}
+
 TEST(Matcher, RejectsDistractors) {
   const LandpadMatcher matcher;
   std::vector<test::NamedDesign> designs = test::ring_distractors();

@@ -343,6 +343,28 @@ std::optional<ViewSpec> sample_view(const SweepWorld& world, const SweepParams& 
     v.attitude_measured.roll += deg2rad(p.attitude_noise_deg) * noise.normal();
     v.attitude_measured.pitch += deg2rad(p.attitude_noise_deg) * noise.normal();
     if (p.degrade) v.degradation = sample_degradation(noise);
+    if (p.lighting) {
+      // The shadow's edge through the pad's ellipse (or anywhere in the frame without a pad).
+      Eigen::Vector2d through(noise.uniform(0.0, cam.width), noise.uniform(0.0, cam.height));
+      if (v.kind == FrameKind::kPad) {
+        const render::PadTruth t = render::pad_truth(scene, cam, T_world_cam, v.camera);
+        const double ang = noise.uniform(0.0, 2 * kPi), r = noise.uniform(0.0, 0.7);
+        through = {t.ellipse.cx + r * t.ellipse.a * std::cos(ang),
+                   t.ellipse.cy + r * t.ellipse.b * std::sin(ang)};
+      }
+      render::UnevenLight& l = v.degradation.light;
+      if (noise.chance(0.6)) {
+        l.gradient = noise.uniform(0.2, 0.6);
+        l.gradient_angle_deg = noise.uniform(0.0, 360.0);
+      }
+      if (noise.chance(0.5)) {
+        l.shadow_factor = noise.uniform(0.35, 0.7);
+        l.shadow_x_px = through.x();
+        l.shadow_y_px = through.y();
+        l.shadow_angle_deg = noise.uniform(0.0, 360.0);
+        l.shadow_softness_px = noise.uniform(0.5, 4.0);
+      }
+    }
     return v;
   }
   return std::nullopt;

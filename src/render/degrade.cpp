@@ -2,10 +2,13 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <vector>
+
+#include "alight/core/rotation.h"
 
 namespace alight::render {
 
@@ -55,6 +58,42 @@ void adjust_exposure(cv::Mat& img, double gain, double gamma) {
   cv::LUT(img, lut, img);
 }
 
+void apply_uneven_light(cv::Mat& img, const UnevenLight& l) {
+  if (l.gradient == 0.0 && l.shadow_factor == 1.0) return;
+  const double ga = l.gradient_angle_deg * kPi / 180.0, sa = l.shadow_angle_deg * kPi / 180.0;
+  const double gx = std::cos(ga), gy = std::sin(ga);
+  // The gradient runs over the frame's extent along its direction.
+  const double w = img.cols - 1.0, h = img.rows - 1.0;
+  const double p_min = std::min({0.0, w * gx, h * gy, w * gx + h * gy});
+  const double p_max = std::max({0.0, w * gx, h * gy, w * gx + h * gy});
+  const double span = std::max(1.0, p_max - p_min);
+  // Signed distance to the shadow's line, positive on its left (toward -normal in y-down axes).
+  const double nx = std::sin(sa), ny = -std::cos(sa);
+  const double soft = std::max(1e-3, l.shadow_softness_px);
+  cv::Mat field(img.size(), CV_32F);
+  for (int v = 0; v < img.rows; ++v) {
+    float* row = field.ptr<float>(v);
+    for (int u = 0; u < img.cols; ++u) {
+      double f = 1.0 - l.gradient * ((u * gx + v * gy) - p_min) / span;
+      const double d = (u - l.shadow_x_px) * nx + (v - l.shadow_y_px) * ny;
+      const double in_shadow = std::clamp(0.5 + d / soft, 0.0, 1.0);
+      f *= 1.0 - (1.0 - l.shadow_factor) * in_shadow;
+      row[u] = static_cast<float>(f);
+    }
+  }
+  cv::Mat lit;
+  img.convertTo(lit, CV_32F);
+  if (img.channels() == 1) {
+    lit = lit.mul(field);
+  } else {
+    std::vector<cv::Mat> ch;
+    cv::split(lit, ch);
+    for (auto& c : ch) c = c.mul(field);
+    cv::merge(ch, lit);
+  }
+  lit.convertTo(img, img.type());
+}
+
 void jpeg_roundtrip(const cv::Mat& in, cv::Mat& out, int quality) {
   std::vector<std::uint8_t> buf;
   cv::imencode(".jpg", in, buf, {cv::IMWRITE_JPEG_QUALITY, std::clamp(quality, 1, 100)});
@@ -66,14 +105,21 @@ std::string Degradation::validate() const {
   if (!(gain > 0)) return "gain must be positive";
   if (!(gamma > 0)) return "gamma must be positive";
   if (noise_sigma < 0) return "noise sigma must be >= 0";
+  if (!(light.gradient >= 0 && light.gradient < 1)) return "light gradient must be in [0, 1)";
+  if (!(light.shadow_factor > 0 && light.shadow_factor <= 1))
+    return "shadow factor must be in (0, 1]";
   if (jpeg_quality < 0 || jpeg_quality > 100)
     return fmt::format("jpeg quality {} not in 0..100", jpeg_quality);
   return {};
 }
 
 void degrade(const cv::Mat& in, cv::Mat& out, const Degradation& d) {
-  cv::Mat img;
-  motion_blur(in, img, d.blur_length_px, d.blur_angle_deg);
+  cv::Mat img, lit = in;
+  if (d.light.gradient != 0.0 || d.light.shadow_factor != 1.0) {
+    lit = in.clone();
+    apply_uneven_light(lit, d.light);
+  }
+  motion_blur(lit, img, d.blur_length_px, d.blur_angle_deg);
   adjust_exposure(img, d.gain, d.gamma);
   add_gaussian_noise(img, d.noise_sigma, d.seed);
   if (d.jpeg_quality > 0) {

@@ -66,5 +66,38 @@ TEST(Degrade, ExposureAndJpeg) {
   EXPECT_FALSE(d.validate().empty());
 }
 
+TEST(Degrade, UnevenLightFallsOffAcrossTheFrameAndDarkensOneSideOfTheShadowsEdge) {
+  const cv::Mat flat(100, 200, CV_8UC1, cv::Scalar(200));
+  cv::Mat img = flat.clone();
+  apply_uneven_light(img, UnevenLight{});
+  EXPECT_EQ(cv::norm(img, flat, cv::NORM_INF), 0.0);  // no light change: a copy
+
+  UnevenLight g;
+  g.gradient = 0.5;  // along +x: 1 at the left edge, 0.5 at the right
+  img = flat.clone();
+  apply_uneven_light(img, g);
+  EXPECT_NEAR(img.at<std::uint8_t>(50, 0), 200, 1);
+  EXPECT_NEAR(img.at<std::uint8_t>(50, 199), 100, 1);
+  EXPECT_NEAR(img.at<std::uint8_t>(50, 100), 150, 1.5);
+  EXPECT_EQ(img.at<std::uint8_t>(0, 150), img.at<std::uint8_t>(99, 150));  // constant across it
+
+  UnevenLight s;
+  s.shadow_factor = 0.4;
+  s.shadow_x_px = 100;
+  s.shadow_y_px = 50;
+  s.shadow_angle_deg = 0.0;  // the line along +x: its left (image up, y < 50) is in shadow
+  s.shadow_softness_px = 2.0;
+  img = flat.clone();
+  apply_uneven_light(img, s);
+  EXPECT_NEAR(img.at<std::uint8_t>(10, 100), 80, 1);    // in the shadow
+  EXPECT_NEAR(img.at<std::uint8_t>(90, 100), 200, 1);   // in the light
+  EXPECT_NEAR(img.at<std::uint8_t>(50, 30), 140, 1.5);  // on the edge: half way
+
+  Degradation d;
+  d.light = s;
+  d.light.shadow_factor = 1.5;
+  EXPECT_FALSE(d.validate().empty());
+}
+
 }  // namespace
 }  // namespace alight::render

@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <span>
 #include <string>
@@ -49,6 +50,24 @@ struct LandpadMatchParams {
   /// below it the candidate is no landpad (its binary score, still computed at the coarse angle,
   /// stays far under min_score), and the fine angle would only refine the yaw of a non-pad.
   double refine_min_grey_ncc = 0.3;
+  /// Uneven light (not in the paper): the canonical patch is divided by its white level before
+  /// Otsu's threshold, the line histogram and the NCC, so that a shadow's edge or a falloff
+  /// across the pad does not split it into a bright and a dark half. The white level is the
+  /// patch's morphological closing (a max then a min filter over the filled disc, at half
+  /// resolution: 2 x 2 maxima; a shadow's edge lands within one patch pixel) with a square
+  /// of half side flatten_half_r + flatten_blur_px / b (units of r; b: the pad's smaller image
+  /// scale, px per r, about the ellipse's minor semi-axis; at most 0.45): the closing removes
+  /// the black ring and H (at most 0.1 r from their middle to white, plus the blur) but keeps
+  /// every shadow wider than the square. 0 disables.
+  /// `alight eval detect --n 1500 --lighting` (a falloff across the frame and a shadow's edge
+  /// across the pad), seeds 1 / 3: b >= 8 px recall 83.1 / 83.1 % without, 99.4 / 99.1 % with
+  /// (5-8 px 78.7 / 73.5 -> 85.1 / 80.4 %); the default sweep (even light), seeds 1-5, within
+  /// one frame of what it was per bin; `alight bench detect` match 0.86 -> 0.95 ms.
+  double flatten_half_r = 0.14;
+  double flatten_blur_px = 5.0;
+  /// Smaller pads (b below this, px) are left as they are: the closing then also lifts the
+  /// blurred strokes (seed 1, b 5-8 px: 88.8 % with this, 87.8 % with 0).
+  double flatten_min_b_px = 6.0;
   /// Error message if inconsistent, empty if valid.
   std::string validate() const;
 };
@@ -107,6 +126,7 @@ class LandpadMatcher {
   cv::Mat reference_;  ///< patch_size^2, 1 = black
   /// Patch pixels inside the disc of radius 1 (Otsu) and inside inner_radius_r (NCC, lines).
   std::vector<int> disc_idx_, inner_idx_;
+  std::vector<std::uint8_t> filled_;       ///< patch pixels step 1 samples (the disc and a margin)
   std::vector<float> inner_x_, inner_y_;   ///< pad coordinates (units of r) of inner_idx_
   std::vector<double> inner_xd_, inner_yd_;  ///< the same in double (exact: half-integer x step)
   /// Patch index of inner_idx_[m] turned a quarter: P2(i, j) = P1(N - 1 - j, i).

@@ -95,6 +95,10 @@ struct SweepParams {
   double away_fraction = 0.08;                    ///< negative frames: pad scene, pad out of view
   double distractor_fraction = 0.12;              ///< negative frames: scene without the pad
   bool degrade = true;                            ///< blur, exposure, noise, JPEG
+  /// Uneven light too (render::UnevenLight): on 60 % of the frames a falloff of 20-60 % across the
+  /// frame, on 50 % a shadow (35-70 % of the light) whose edge crosses the pad's ellipse (or the
+  /// frame, without a pad). Off by default: the default sweep's figures stay comparable.
+  bool lighting = false;
   /// Enlarge the room (x, y) to at least this half extent so that max_distance_m fits, m.
   double min_room_half_extent_m = 5.5;
 };

@@ -1,7 +1,7 @@
 #pragma once
-// Image degradations for evaluating the detector on rendered frames: sensor noise, motion blur,
-// exposure, JPEG-like compression. Each is a separate function on 8-bit images (grey or BGR) and
-// is deterministic: the same input, parameters and seed give the same output.
+// Image degradations for evaluating the detector on rendered frames: uneven light, sensor noise,
+// motion blur, exposure, JPEG-like compression. Each is a separate function on 8-bit images (grey
+// or BGR) and is deterministic: the same input, parameters and seed give the same output.
 
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -22,8 +22,23 @@ void adjust_exposure(cv::Mat& img, double gain, double gamma);
 /// JPEG round trip at `quality` (1..100) through cv::imencode / cv::imdecode.
 void jpeg_roundtrip(const cv::Mat& in, cv::Mat& out, int quality);
 
-/// All of the above in the order a camera applies them: blur, exposure, noise, compression.
+/// Uneven light on the scene (multiplies the picture): a linear falloff across the frame, to
+/// 1 - gradient at the far side in direction gradient_angle_deg (from image x toward y), and a
+/// shadow of relative brightness shadow_factor on the side of the line through (shadow_x_px,
+/// shadow_y_px) at shadow_angle_deg to its left (image coordinates), its edge a ramp of
+/// shadow_softness_px. gradient 0 and shadow_factor 1: a copy.
+struct UnevenLight {
+  double gradient = 0.0;
+  double gradient_angle_deg = 0.0;
+  double shadow_factor = 1.0;
+  double shadow_x_px = 0.0, shadow_y_px = 0.0, shadow_angle_deg = 0.0;
+  double shadow_softness_px = 1.0;
+};
+void apply_uneven_light(cv::Mat& img, const UnevenLight& l);
+
+/// All of the above in the order a camera sees them: light, blur, exposure, noise, compression.
 struct Degradation {
+  UnevenLight light;          ///< uneven light on the scene (default: none)
   double blur_length_px = 0;  ///< motion blur length, pixels (0: none)
   double blur_angle_deg = 0;  ///< motion blur direction, from image x toward y
   double gain = 1.0;          ///< exposure gain
