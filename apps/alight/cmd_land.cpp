@@ -28,6 +28,7 @@ struct LandArgs {
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
   double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
   int h264_kbps = 0;                     ///< SensorParams::video_h264_kbps
+  double drone_shadow = 0.0;             ///< SensorParams::drone_shadow
   bool search = false, json = false, no_report = false, quiet = false, no_slam = false;
 };
 
@@ -126,6 +127,7 @@ int run_land(const LandArgs& a) {
   if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
   cfg.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
   cfg.sim.sensors.video_h264_kbps = a.h264_kbps;
+  cfg.sim.sensors.drone_shadow = a.drone_shadow;
   if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
@@ -236,6 +238,12 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");
   cmd->add_option("--envelope", a->envelope,
                   "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
+  cmd->add_option("--drone-shadow", a->drone_shadow,
+                  "simulator: the drone casts a shadow this dark (0..1) from a lamp 2.6 m up onto "
+                  "the floor, box and pad "
+                  "(0: none)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--h264", a->h264_kbps,
                   "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
                   "real drone's frames "

@@ -15,6 +15,8 @@ std::string SensorParams::validate() const {
   if (navdata_delay_ms < 0 || video_delay_ms < 0 || command_delay_ms < 0 || camera_switch_ms < 0)
     return "delays must not be negative";
   if (video_h264_kbps < 0) return "video_h264_kbps must be >= 0 (0: off)";
+  if (!(drone_shadow >= 0 && drone_shadow <= 1)) return "drone_shadow must be in [0, 1]";
+  if (!(drone_shadow_radius_m > 0)) return "drone_shadow_radius_m must be positive";
   if (!(camera_misalignment_std_deg >= 0 && camera_misalignment_std_deg <= 10))
     return "camera_misalignment_std_deg must be in [0, 10]";
   return {};
@@ -246,8 +248,55 @@ void Simulator::emit_frame() {
   pending_frames_.push_back(std::move(f));
 }
 
+void Simulator::apply_drone_shadow(cv::Mat& img, CameraId id) {
+  const auto& p = params_.sensors;
+  const CameraInfo& cam = camera_info(id);
+  std::vector<float>& rays = rays_[id == CameraId::kFront ? 0 : 1];
+  if (rays.empty()) {
+    rays.resize(static_cast<size_t>(cam.width) * cam.height * 2);
+    for (int v = 0; v < cam.height; ++v)
+      for (int u = 0; u < cam.width; ++u) {
+        const Eigen::Vector2d xn = cam.pixel_to_normalized({u, v});
+        rays[(static_cast<size_t>(v) * cam.width + u) * 2] = static_cast<float>(xn.x());
+        rays[(static_cast<size_t>(v) * cam.width + u) * 2 + 1] = static_cast<float>(xn.y());
+      }
+  }
+  if (img.cols != cam.width || img.rows != cam.height || img.type() != CV_8UC1) return;
+  const Eigen::Isometry3d T_wc = T_world_cam(id);
+  const Eigen::Vector3d c = T_wc.translation();
+  const Eigen::Matrix3d R = T_wc.linear();
+  const Eigen::Vector3d& L = p.shadow_light_world_m;
+  const Eigen::Vector3d drone = truth().p_world_m;
+  if (!(L.z() > drone.z())) return;  // the light is not above the drone: no shadow below it
+  const double r = p.drone_shadow_radius_m, soft = 0.02;
+  for (int v = 0; v < cam.height; ++v) {
+    std::uint8_t* row = img.ptr<std::uint8_t>(v);
+    for (int u = 0; u < cam.width; ++u) {
+      const float* xn = &rays[(static_cast<size_t>(v) * cam.width + u) * 2];
+      const Eigen::Vector3d d = R * Eigen::Vector3d(xn[0], xn[1], 1.0);
+      if (!(d.z() < -1e-6)) continue;  // looking up: no ground
+      // The ground where the ray lands (floor, then the height found there, twice: box tops).
+      double zg = 0.0;
+      Eigen::Vector3d P;
+      for (int it = 0; it < 2; ++it) {
+        P = c + d * ((zg - c.z()) / d.z());
+        zg = imager_->ground_height(P.x(), P.y());
+      }
+      P = c + d * ((zg - c.z()) / d.z());
+      if (!(P.z() < drone.z())) continue;
+      // Where the line from there toward the light crosses the drone's height.
+      const Eigen::Vector3d Q = P + (L - P) * ((drone.z() - P.z()) / (L.z() - P.z()));
+      const double dist = std::hypot(Q.x() - drone.x(), Q.y() - drone.y());
+      const double shade = std::clamp((r + 0.5 * soft - dist) / soft, 0.0, 1.0);
+      if (shade > 0.0)
+        row[u] = cv::saturate_cast<std::uint8_t>(row[u] * (1.0 - p.drone_shadow * shade));
+    }
+  }
+}
+
 void Simulator::apply_effects(cv::Mat& img, CameraId id) {
   const auto& p = params_.sensors;
+  if (p.drone_shadow > 0.0 && imager_) apply_drone_shadow(img, id);
   std::normal_distribution<double> n01(0.0, 1.0);
   // Motion blur: image motion of the centre pixel over the exposure, from the body's rotation
   // and translation (depth taken as the distance to the ground ahead/below).

@@ -198,6 +198,48 @@ TEST(Simulator, VideoThroughTheCodecIsCloseToTheRenderedFramesAndSurvivesACamera
   EXPECT_EQ(b.frames_lost_in_codec(), 0u);
 }
 
+TEST(Simulator, TheDroneCastsItsShadowWhereTheLampPutsIt) {
+  SimParams p = hovering_params();
+  p.initial_camera = CameraId::kBottom;
+  p.sensors.image_noise_std = 0.0;
+  p.sensors.exposure_drift = 0.0;
+  p.sensors.drone_shadow = 0.5;
+  p.sensors.shadow_light_world_m = {-0.9, 0.2,
+                                    2.6};  // above and beside the drone at (-1.2, 0, 0.5)
+  p.sensors.drone_shadow_radius_m = 0.08;  // small enough to see its edge in the view
+  SimParams lit = p;
+  lit.sensors.drone_shadow = 0.0;
+  auto shadowed = make_sim(p), plain = make_sim(lit);
+  std::vector<VideoFrame> fs, fp;
+  for (int i = 0; i < 10 && fs.empty(); ++i) {
+    fs = shadowed->spin(ms_to_ns(30)).frames;
+    fp = plain->spin(ms_to_ns(30)).frames;
+  }
+  ASSERT_FALSE(fs.empty());
+  ASSERT_EQ(fs.size(), fp.size());
+  // The shadow of the drone's centre on the floor (the lamp, the drone and that point in line),
+  // seen by the bottom camera where it was at capture (hovering: it barely moves).
+  const Eigen::Vector3d L = p.sensors.shadow_light_world_m, D = shadowed->truth().p_world_m;
+  const Eigen::Vector3d P = L + (D - L) * (L.z() / (L.z() - D.z()));
+  ASSERT_NEAR(P.z(), 0.0, 1e-9);
+  const Eigen::Vector3d pc = shadowed->T_world_cam(CameraId::kBottom).inverse() * P;
+  const CameraInfo cam = test_camera();
+  const int u = static_cast<int>(std::lround(cam.fx * pc.x() / pc.z() + cam.cx));
+  const int v = static_cast<int>(std::lround(cam.fy * pc.y() / pc.z() + cam.cy));
+  ASSERT_TRUE(u >= 0 && u < cam.width && v >= 0 && v < cam.height) << u << " " << v;
+  const auto& a = fs.front().image;
+  const auto& b = fp.front().image;
+  EXPECT_NEAR(a.at<std::uint8_t>(v, u), 0.5 * b.at<std::uint8_t>(v, u), 2.0);  // in the shadow
+  // The shadow is a disc of the drone's radius: at 1.5 radii from its centre on the floor the
+  // light is untouched (the floor's scale in the image: fx / depth).
+  const double px_per_m = cam.fx / pc.z();
+  const int u_out = u + static_cast<int>(std::lround(1.5 * p.sensors.drone_shadow_radius_m *
+                                                     px_per_m * (L.z() / (L.z() - D.z()))));
+  ASSERT_LT(u_out, cam.width);
+  EXPECT_EQ(a.at<std::uint8_t>(v, u_out), b.at<std::uint8_t>(v, u_out));
+  EXPECT_LT(cv::mean(a)[0], cv::mean(b)[0]);
+}
+
 std::string log_of_run(std::uint64_t seed) {
   auto sim = make_sim(hovering_params(seed));
   std::ostringstream log;

@@ -74,6 +74,12 @@ struct SensorParams {
   /// libavcodec's decoder, as a real drone's frames reach the ground station; 0: the rendered
   /// frame as it is (lossless).
   int video_h264_kbps = 0;
+  /// > 0: the drone casts a shadow of this relative darkness (0..1) from a point light at
+  /// shadow_light_world_m onto whatever is below it (floor, box, pad), a disc of
+  /// drone_shadow_radius_m (the indoor hull is 0.52 x 0.45 m) with an edge 2 cm soft; 0: none.
+  double drone_shadow = 0.0;
+  Eigen::Vector3d shadow_light_world_m{0.4, -0.3, 2.6};
+  double drone_shadow_radius_m = 0.25;
   std::string validate() const;
 };
 
@@ -130,6 +136,9 @@ class Simulator final : public Drone {
   NavdataMessage make_navdata();
   double delay_ns(double delay_ms, double jitter_ms);
   void apply_effects(cv::Mat& img, CameraId id);
+  void apply_drone_shadow(cv::Mat& img, CameraId id);
+  /// Per camera, the ideal normalised ray of every pixel (x, y interleaved), for the shadow.
+  std::vector<float> rays_[2];
 
   SimParams params_;
   CameraInfo front_, bottom_;
