@@ -36,6 +36,9 @@ Simulator::Simulator(SimParams params, CameraInfo front, CameraInfo bottom,
       streaming_camera_(params_.initial_camera) {
   model_.reset(params_.start);
   if (params_.sensors.video_h264_kbps > 0 && params_.render_frames) {
+    // One stream carries both cameras (the drone's 640 x 360 for either).
+    if (front_.width != bottom_.width || front_.height != bottom_.height)
+      throw std::runtime_error("simulator video: the H.264 stream needs both cameras at one size");
     ardrone::H264EncoderParams ep;
     ep.width = front_.width;
     ep.height = front_.height;
@@ -251,6 +254,7 @@ void Simulator::emit_frame() {
 void Simulator::apply_drone_shadow(cv::Mat& img, CameraId id) {
   const auto& p = params_.sensors;
   const CameraInfo& cam = camera_info(id);
+  if (img.cols != cam.width || img.rows != cam.height || img.type() != CV_8UC1) return;
   std::vector<float>& rays = rays_[id == CameraId::kFront ? 0 : 1];
   if (rays.empty()) {
     rays.resize(static_cast<size_t>(cam.width) * cam.height * 2);
@@ -261,7 +265,6 @@ void Simulator::apply_drone_shadow(cv::Mat& img, CameraId id) {
         rays[(static_cast<size_t>(v) * cam.width + u) * 2 + 1] = static_cast<float>(xn.y());
       }
   }
-  if (img.cols != cam.width || img.rows != cam.height || img.type() != CV_8UC1) return;
   const Eigen::Isometry3d T_wc = T_world_cam(id);
   const Eigen::Vector3d c = T_wc.translation();
   const Eigen::Matrix3d R = T_wc.linear();
@@ -269,25 +272,46 @@ void Simulator::apply_drone_shadow(cv::Mat& img, CameraId id) {
   const Eigen::Vector3d drone = truth().p_world_m;
   if (!(L.z() > drone.z())) return;  // the light is not above the drone: no shadow below it
   const double r = p.drone_shadow_radius_m, soft = 0.02;
-  for (int v = 0; v < cam.height; ++v) {
-    std::uint8_t* row = img.ptr<std::uint8_t>(v);
-    for (int u = 0; u < cam.width; ++u) {
-      const float* xn = &rays[(static_cast<size_t>(v) * cam.width + u) * 2];
-      const Eigen::Vector3d d = R * Eigen::Vector3d(xn[0], xn[1], 1.0);
-      if (!(d.z() < -1e-6)) continue;  // looking up: no ground
-      // The ground where the ray lands (floor, then the height found there, twice: box tops).
-      double zg = 0.0;
-      Eigen::Vector3d P;
-      for (int it = 0; it < 2; ++it) {
-        P = c + d * ((zg - c.z()) / d.z());
-        zg = imager_->ground_height(P.x(), P.y());
-      }
+  // How much of the light pixel (u, v)'s ground point loses to the drone, 0..1.
+  auto shade_at = [&](int u, int v) {
+    const float* xn = &rays[(static_cast<size_t>(v) * cam.width + u) * 2];
+    const Eigen::Vector3d d = R * Eigen::Vector3d(xn[0], xn[1], 1.0);
+    if (!(d.z() < -1e-6)) return 0.0;  // looking up: no ground
+    // The ground where the ray lands (floor, then the height found there, twice: box tops).
+    double zg = 0.0;
+    Eigen::Vector3d P;
+    for (int it = 0; it < 2; ++it) {
       P = c + d * ((zg - c.z()) / d.z());
-      if (!(P.z() < drone.z())) continue;
-      // Where the line from there toward the light crosses the drone's height.
-      const Eigen::Vector3d Q = P + (L - P) * ((drone.z() - P.z()) / (L.z() - P.z()));
-      const double dist = std::hypot(Q.x() - drone.x(), Q.y() - drone.y());
-      const double shade = std::clamp((r + 0.5 * soft - dist) / soft, 0.0, 1.0);
+      zg = imager_->ground_height(P.x(), P.y());
+    }
+    P = c + d * ((zg - c.z()) / d.z());
+    if (!(P.z() < drone.z())) return 0.0;
+    // Where the line from there toward the light crosses the drone's height.
+    const Eigen::Vector3d Q = P + (L - P) * ((drone.z() - P.z()) / (L.z() - P.z()));
+    const double dist = std::hypot(Q.x() - drone.x(), Q.y() - drone.y());
+    return std::clamp((r + 0.5 * soft - dist) / soft, 0.0, 1.0);
+  };
+  // Every 4th pixel first: the shadow's bounding box (grown by one stride), then every pixel
+  // inside it (the shadow is tens of pixels wide or more).
+  constexpr int kStride = 4;
+  int u0 = cam.width, u1 = -1, v0 = cam.height, v1 = -1;
+  for (int v = 0; v < cam.height; v += kStride)
+    for (int u = 0; u < cam.width; u += kStride)
+      if (shade_at(u, v) > 0.0) {
+        u0 = std::min(u0, u);
+        u1 = std::max(u1, u);
+        v0 = std::min(v0, v);
+        v1 = std::max(v1, v);
+      }
+  if (u1 < 0) return;
+  u0 = std::max(0, u0 - kStride);
+  v0 = std::max(0, v0 - kStride);
+  u1 = std::min(cam.width - 1, u1 + kStride);
+  v1 = std::min(cam.height - 1, v1 + kStride);
+  for (int v = v0; v <= v1; ++v) {
+    std::uint8_t* row = img.ptr<std::uint8_t>(v);
+    for (int u = u0; u <= u1; ++u) {
+      const double shade = shade_at(u, v);
       if (shade > 0.0)
         row[u] = cv::saturate_cast<std::uint8_t>(row[u] * (1.0 - p.drone_shadow * shade));
     }
