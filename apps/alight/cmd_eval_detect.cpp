@@ -50,6 +50,7 @@ nlohmann::json summary_json(const eval::Summary& s, const EvalArgs& a) {
   j["frames"] = s.frames;
   j["seed"] = a.seed;
   j["scene"] = a.scene;
+  j["lighting"] = a.lighting;
   j["positive_frames"] = s.positive_frames;
   j["negative_frames"] = s.negative_frames;
   j["away_frames"] = s.away_frames;
@@ -120,8 +121,9 @@ void print_bins(const char* title, const std::vector<eval::Bin>& bins) {
 }
 
 void print_summary(const eval::Summary& s, const EvalArgs& a, double seconds, bool enlarged) {
-  fmt::print("alight eval detect: {} frames (seed {}, scene {}{}), {:.1f} s\n", s.frames, a.seed,
-             a.scene, enlarged ? ", room enlarged to fit 5 m" : "", seconds);
+  fmt::print("alight eval detect: {} frames (seed {}, scene {}{}{}), {:.1f} s\n", s.frames, a.seed,
+             a.scene, enlarged ? ", room enlarged to fit 5 m" : "",
+             a.lighting ? ", uneven light" : "", seconds);
   fmt::print(
       "  positive {} | negative {} (pad out of view {}, pad removed / distractors {}) | skipped "
       "{}\n",

@@ -44,7 +44,7 @@ int run_eval_land(const EvalLandArgs& a) {
   base.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
   base.sim.sensors.video_h264_kbps = a.h264_kbps;
   base.sim.sensors.drone_shadow = a.drone_shadow;
-  if (auto e = base.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
+  if (auto e = base.sim.sensors.validate(); !e.empty()) return fail("simulator sensors: " + e);
   EvalLandParams p;
   p.runs = a.runs;
   p.seed = a.seed;
@@ -213,6 +213,7 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
                   "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
                   "real drone's frames "
                   "arrive (0: lossless frames)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "each camera mounted off its nominal mount by this much (std per axis, drawn per flight; the "

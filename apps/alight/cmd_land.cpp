@@ -128,7 +128,7 @@ int run_land(const LandArgs& a) {
   cfg.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
   cfg.sim.sensors.video_h264_kbps = a.h264_kbps;
   cfg.sim.sensors.drone_shadow = a.drone_shadow;
-  if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("--camera-misalignment-deg: " + e);
+  if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("simulator sensors: " + e);
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
     cfg.sim.start.flight_state = FlightState::kHovering;
@@ -179,10 +179,15 @@ int run_land(const LandArgs& a) {
   };
   if (write_report) obs.on_frame = [&](const FrameRecord& f, const Simulator&) { report.frame(f); };
 
-  if (!a.quiet)
+  if (!a.quiet) {
     fmt::print(live, "alight land: simulated AR.Drone 2.0 in {}, start ({:.2f}, {:.2f}) m, yaw {:.0f} deg, seed {}\n",
                scene_path, cfg.sim.start.p_world_m.x(), cfg.sim.start.p_world_m.y(),
                rad2deg(cfg.sim.start.attitude_rad.yaw), a.seed);
+    if (a.h264_kbps > 0)
+      fmt::print(live, "  frames through x264 at {} kbit/s and back\n", a.h264_kbps);
+    if (a.drone_shadow > 0)
+      fmt::print(live, "  the drone casts a shadow ({:.0f} % darker)\n", 100 * a.drone_shadow);
+  }
   const SimLandingResult r = fly_sim_landing(cfg, obs);
 
   std::string report_dir;
@@ -248,6 +253,7 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
                   "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
                   "real drone's frames "
                   "arrive (0: lossless frames)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "simulator: each camera mounted off its nominal mount by this much (std per axis, drawn per "

@@ -136,6 +136,7 @@ const CommandRegistrar kSim{"40-sim", [](CLI::App& app, std::function<int()>* ru
                   "every frame through x264 at this bitrate (kbit/s) and back, as a real drone's "
                   "frames arrive "
                   "(0: lossless frames)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   cmd->add_flag("-q,--quiet", a->quiet, "no progress output");
   cmd->callback([run, a] { *run = [a] { return run_sim(*a); }; });

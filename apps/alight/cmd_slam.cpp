@@ -460,12 +460,13 @@ const CommandRegistrar kSlam{"45-slam", [](CLI::App& app, std::function<int()>* 
   cmd->add_flag("--no-anchor", a->no_anchor, "do not re-anchor the map on the first view");
   cmd->add_flag("--no-landpad", a->no_landpad,
                 "do not detect the landpad (its metric size gives scale pairs, as in the mission)");
-  cmd->add_option("--pad-radius", a->pad_radius_m, "the landpad's outer radius, m")->check(CLI::PositiveNumber);
+  cmd->add_option("--pad-radius", a->pad_radius_m, "the landpad's outer radius, m")
+      ->check(CLI::Range(1e-3, 10.0));
   cmd->add_option("--h264", a->h264_kbps,
                   "a simulated recording's frames through x264 at this bitrate (kbit/s) first, as "
                   "a real link "
                   "delivers them (the emulator streams 1500)")
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 100000));
   cmd->add_flag("--integrate", a->integrate, "odometry-style output once the scale is metric (SlamParams::integrate_output)");
   cmd->callback([run, a] { *run = [a] { return run_slam(*a); }; });
 }};
