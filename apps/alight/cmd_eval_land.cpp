@@ -7,6 +7,7 @@
 #include "alight/scenario/eval_land.h"
 #include "cli_util.h"
 #include "command.h"
+#include "sim_video_options.h"
 
 namespace alight::cli {
 namespace {
@@ -17,8 +18,7 @@ struct EvalLandArgs {
   std::string envelope = "paper", scene;  // scene: the envelope's default when empty
   int threads = 2;
   double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
-  int h264_kbps = 0;                     ///< SensorParams::video_h264_kbps
-  double drone_shadow = 0.0;             ///< SensorParams::drone_shadow
+  SimVideoArgs video;
   bool json = false, ground = false, verbose = false, no_slam = false, no_baseline = false;
 };
 
@@ -42,8 +42,7 @@ int run_eval_land(const EvalLandArgs& a) {
   SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
   base.runner.use_slam = !a.no_slam;
   base.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
-  base.sim.sensors.video_h264_kbps = a.h264_kbps;
-  base.sim.sensors.drone_shadow = a.drone_shadow;
+  a.video.apply(base.sim.sensors);
   if (auto e = base.sim.sensors.validate(); !e.empty()) return fail("simulator sensors: " + e);
   EvalLandParams p;
   p.runs = a.runs;
@@ -92,7 +91,8 @@ int run_eval_land(const EvalLandArgs& a) {
         {"runs", s.runs},
         {"envelope", to_string(*env)},
         {"camera_misalignment_std_deg", a.camera_misalignment_deg},
-        {"video_h264_kbps", a.h264_kbps},
+        {"video_h264_kbps", a.video.h264_kbps},
+        {"drone_shadow", a.video.drone_shadow},
         {"success_rate", round_to(s.success_rate, 4)},
         {"landing_error_mean_m", round_to(s.landing_error_mean_m, 4)},
         {"landing_error_std_m", round_to(s.landing_error_std_m, 4)},
@@ -140,9 +140,7 @@ int run_eval_land(const EvalLandArgs& a) {
   } else {
     fmt::print("alight eval land: {} runs, envelope {}, seeds {}..{}, {:.0f} s on {} threads\n", s.runs,
                to_string(*env), a.seed, a.seed + s.runs - 1, s.wall_s, a.threads);
-    if (a.h264_kbps > 0) fmt::print("  frames through x264 at {} kbit/s and back\n", a.h264_kbps);
-    if (a.drone_shadow > 0)
-      fmt::print("  the drone casts a shadow ({:.0f} % darker)\n", 100 * a.drone_shadow);
+    a.video.print(stdout);
     if (a.camera_misalignment_deg > 0)
       fmt::print("  cameras mounted off the nominal mount by {:.2f} deg (std per axis, per flight)\n",
                  a.camera_misalignment_deg);
@@ -203,18 +201,7 @@ const CommandRegistrar kRegistrar{"30-eval-land", [](CLI::App& app, std::functio
   cmd->add_option("--envelope", a->envelope, "paper, wide (0.8-3 m) or far (3-5 m, in the hall scene)")->capture_default_str();
   cmd->add_option("--scene", a->scene, "scene YAML or shipped scene name (default: room; hall for --envelope far)");
   cmd->add_option("--threads", a->threads, "worker threads")->capture_default_str();
-  cmd->add_option("--drone-shadow", a->drone_shadow,
-                  "simulator: the drone casts a shadow this dark (0..1) from a lamp 2.6 m up onto "
-                  "the floor, box and pad "
-                  "(0: none)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  cmd->add_option("--h264", a->h264_kbps,
-                  "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
-                  "real drone's frames "
-                  "arrive (0: lossless frames)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  add_sim_video_options(cmd, a->video, true);
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "each camera mounted off its nominal mount by this much (std per axis, drawn per flight; the "
                   "estimator assumes the nominal mount)")

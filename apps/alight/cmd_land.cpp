@@ -4,18 +4,19 @@
 
 #include <filesystem>
 #include <fstream>
-#include <set>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "alight/report/plot.h"
-#include "alight/sim/recording.h"
 #include "alight/scenario/eval_land.h"
 #include "alight/scenario/sim_landing.h"
+#include "alight/sim/recording.h"
 #include "cli_util.h"
 #include "command.h"
 #include "land_ardrone.h"
+#include "sim_video_options.h"
 
 namespace alight::cli {
 namespace {
@@ -27,8 +28,7 @@ struct LandArgs {
   std::uint64_t seed = 1;
   double altitude = 0.0;  ///< > 0: start hovering at this altitude instead of on the ground
   double camera_misalignment_deg = 0.0;  ///< SensorParams::camera_misalignment_std_deg
-  int h264_kbps = 0;                     ///< SensorParams::video_h264_kbps
-  double drone_shadow = 0.0;             ///< SensorParams::drone_shadow
+  SimVideoArgs video;
   bool search = false, json = false, no_report = false, quiet = false, no_slam = false;
 };
 
@@ -106,8 +106,9 @@ int run_land(const LandArgs& a) {
   if (a.drone != "sim") {
     if (a.camera_misalignment_deg != 0)
       return fail("--camera-misalignment-deg: only for the simulator (a real drone's cameras are where they are)");
-    if (a.h264_kbps != 0)
+    if (a.video.h264_kbps != 0)
       return fail("--h264: only for the simulator (a real drone's video is H.264 already)");
+    if (a.video.drone_shadow != 0) return fail("--drone-shadow: only for the simulator");
     if (a.drone.rfind("ardrone://", 0) == 0)
       return run_land_ardrone({a.drone, a.json, a.quiet, !a.no_slam, a.record});
     return fail(fmt::format("--drone '{}': expected sim or ardrone://ADDRESS", a.drone));
@@ -126,8 +127,7 @@ int run_land(const LandArgs& a) {
   if (envelope) cfg = eval_run_config(cfg, *envelope, a.seed, false, nullptr);  // one flight of `alight eval land`
   if (auto st = apply_start_option(a.start, cfg.sim.start); !st) return fail(st.error());
   cfg.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;
-  cfg.sim.sensors.video_h264_kbps = a.h264_kbps;
-  cfg.sim.sensors.drone_shadow = a.drone_shadow;
+  a.video.apply(cfg.sim.sensors);
   if (auto e = cfg.sim.sensors.validate(); !e.empty()) return fail("simulator sensors: " + e);
   if (a.altitude > 0) {
     cfg.sim.start.p_world_m.z() = a.altitude;
@@ -183,10 +183,7 @@ int run_land(const LandArgs& a) {
     fmt::print(live, "alight land: simulated AR.Drone 2.0 in {}, start ({:.2f}, {:.2f}) m, yaw {:.0f} deg, seed {}\n",
                scene_path, cfg.sim.start.p_world_m.x(), cfg.sim.start.p_world_m.y(),
                rad2deg(cfg.sim.start.attitude_rad.yaw), a.seed);
-    if (a.h264_kbps > 0)
-      fmt::print(live, "  frames through x264 at {} kbit/s and back\n", a.h264_kbps);
-    if (a.drone_shadow > 0)
-      fmt::print(live, "  the drone casts a shadow ({:.0f} % darker)\n", 100 * a.drone_shadow);
+    a.video.print(live);
   }
   const SimLandingResult r = fly_sim_landing(cfg, obs);
 
@@ -243,18 +240,7 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");
   cmd->add_option("--envelope", a->envelope,
                   "paper, wide or far: fly exactly the flight that `alight eval land --envelope E` flies for --seed");
-  cmd->add_option("--drone-shadow", a->drone_shadow,
-                  "simulator: the drone casts a shadow this dark (0..1) from a lamp 2.6 m up onto "
-                  "the floor, box and pad "
-                  "(0: none)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  cmd->add_option("--h264", a->h264_kbps,
-                  "simulator: every frame through x264 at this bitrate (kbit/s) and back, as a "
-                  "real drone's frames "
-                  "arrive (0: lossless frames)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  add_sim_video_options(cmd, a->video, true);
   cmd->add_option("--camera-misalignment-deg", a->camera_misalignment_deg,
                   "simulator: each camera mounted off its nominal mount by this much (std per axis, drawn per "
                   "seed; the estimator assumes the nominal mount)")

@@ -6,12 +6,13 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "alight/scenario/sim_landing.h"
 #include "alight/sim/recording.h"
 #include "alight/sim/rendered_scene.h"
-#include "alight/scenario/sim_landing.h"
 #include "alight/sim/script.h"
 #include "cli_util.h"
 #include "command.h"
+#include "sim_video_options.h"
 
 namespace alight::cli {
 namespace {
@@ -22,7 +23,7 @@ struct SimArgs {
   std::string scene = "room", script, record;
   std::uint64_t seed = 1;
   bool quiet = false;
-  int h264_kbps = 0;  ///< SensorParams::video_h264_kbps
+  SimVideoArgs video;  ///< its --h264 (a scripted flight has no lamp)
 };
 
 int run_sim(const SimArgs& a) {
@@ -39,7 +40,7 @@ int run_sim(const SimArgs& a) {
   auto imager = std::make_shared<RenderedScene>(world->scene, world->front, world->bottom);
   SimParams p;
   p.seed = a.seed;
-  p.sensors.video_h264_kbps = a.h264_kbps;
+  a.video.apply(p.sensors);
   p.start.p_world_m = {script->start_x_m, script->start_y_m, script->start_z_m};
   p.start.attitude_rad.yaw = deg2rad(script->start_yaw_deg);
   const double ground = imager->ground_height(p.start.p_world_m.x(), p.start.p_world_m.y());
@@ -132,12 +133,7 @@ const CommandRegistrar kSim{"40-sim", [](CLI::App& app, std::function<int()>* ru
   cmd->add_option("--script", a->script, "flight script YAML (see include/alight/sim/script.h)")->required();
   cmd->add_option("--record", a->record, "record frames (PNG), sensor logs (CSV) and ground truth here");
   cmd->add_option("--seed", a->seed, "simulation seed")->capture_default_str();
-  cmd->add_option("--h264", a->h264_kbps,
-                  "every frame through x264 at this bitrate (kbit/s) and back, as a real drone's "
-                  "frames arrive "
-                  "(0: lossless frames)")
-      ->check(CLI::Range(0, 100000))
-      ->capture_default_str();
+  add_sim_video_options(cmd, a->video, false);
   cmd->add_flag("-q,--quiet", a->quiet, "no progress output");
   cmd->callback([run, a] { *run = [a] { return run_sim(*a); }; });
 }};

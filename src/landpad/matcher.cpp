@@ -77,7 +77,9 @@ std::string LandpadMatchParams::validate() const {
 LandpadMatcher::LandpadMatcher(const LandpadMatchParams& params) : params_(params) {
   const int N = params_.patch_size_px;
   const double step = 2.0 * params_.patch_half_extent_r / N;  // units of r per patch pixel
-  // The pixels step 1 fills (the disc and a margin of 2.5 patch pixels), row by row as it does.
+  // The pixels step 1 fills, row by row: the disc and a margin of 2.5 patch pixels.
+  fill_begin_.assign(N, 0);
+  fill_end_.assign(N, -1);
   filled_.assign(static_cast<size_t>(N) * N, 0);
   {
     const double c0 = 0.5 * N - 0.5;
@@ -85,9 +87,10 @@ LandpadMatcher::LandpadMatcher(const LandpadMatchParams& params) : params_(param
     for (int i = 0; i < N; ++i) {
       const double y = (c0 - i) * step;
       const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));
-      const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
-      const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
-      for (int j = j_begin; j <= j_end; ++j) filled_[static_cast<size_t>(i) * N + j] = 1;
+      fill_begin_[i] = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
+      fill_end_[i] = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
+      for (int j = fill_begin_[i]; j <= fill_end_[i]; ++j)
+        filled_[static_cast<size_t>(i) * N + j] = 1;
     }
   }
   // Step 0: the reference top view, 4x4 supersampled (antialiased), 1 = black.
@@ -162,7 +165,6 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   const double pixels_per_step =
       step * std::max(H.col(0).head<2>().norm(), H.col(1).head<2>().norm()) / qc.z();
   const int ss = pixels_per_step > params_.antialias_above_px ? 2 : 1;
-  const double fill_radius2 = std::pow(1.0 + 2.5 * step, 2);
   const Eigen::Vector3d dq_x = H.col(0) * step;  // q changes linearly along a patch row
   const float inv_ss2 = 1.0f / static_cast<float>(ss * ss);
   int outside = 0, sampled = 0;
@@ -177,9 +179,7 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   if (ss == 1) {
     for (int i = 0; i < N; ++i) {
       const double y = (c0 - i) * step;
-      const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));  // row inside the disc
-      const int j_begin = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
-      const int j_end = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
+      const int j_begin = fill_begin_[i], j_end = fill_end_[i];  // the row inside the disc
       if (j_begin > j_end) continue;
       // The map is evaluated exactly at every other patch pixel of the row (and its last one);
       // the pixels between take the midpoint of their neighbours' positions (one patch pixel
@@ -211,16 +211,9 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     // evaluated exactly at the patch pixels' corners only and interpolated bilinearly for the
     // samples (a quarter of the unrectify calls; position error well below 0.01 px).
     thread_local std::vector<Eigen::Vector2d> corners;
-    thread_local std::vector<int> jb, je;
+    const std::vector<int>& jb = fill_begin_;
+    const std::vector<int>& je = fill_end_;
     corners.resize(static_cast<size_t>(N + 1) * (N + 1));
-    jb.assign(N, 0);
-    je.assign(N, -1);
-    for (int i = 0; i < N; ++i) {
-      const double y = (c0 - i) * step;
-      const double x_half = std::sqrt(std::max(0.0, fill_radius2 - y * y));
-      jb[i] = std::max(0, static_cast<int>(std::ceil(c0 - x_half / step)));
-      je[i] = std::min(N - 1, static_cast<int>(std::floor(c0 + x_half / step)));
-    }
     // Corner row ci bounds patch rows ci - 1 and ci.
     for (int ci = 0; ci <= N; ++ci) {
       int lo = N + 1, hi = -1;

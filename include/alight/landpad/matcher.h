@@ -126,7 +126,8 @@ class LandpadMatcher {
   cv::Mat reference_;  ///< patch_size^2, 1 = black
   /// Patch pixels inside the disc of radius 1 (Otsu) and inside inner_radius_r (NCC, lines).
   std::vector<int> disc_idx_, inner_idx_;
-  std::vector<std::uint8_t> filled_;       ///< patch pixels step 1 samples (the disc and a margin)
+  std::vector<int> fill_begin_, fill_end_;  ///< per patch row, the columns step 1 samples
+  std::vector<std::uint8_t> filled_;        ///< the same as a mask (the disc and a margin)
   std::vector<float> inner_x_, inner_y_;   ///< pad coordinates (units of r) of inner_idx_
   std::vector<double> inner_xd_, inner_yd_;  ///< the same in double (exact: half-integer x step)
   /// Patch index of inner_idx_[m] turned a quarter: P2(i, j) = P1(N - 1 - j, i).
