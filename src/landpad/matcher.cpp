@@ -1,5 +1,6 @@
 #include "alight/landpad/matcher.h"
 
+#include <Eigen/SVD>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -71,6 +72,14 @@ std::string LandpadMatchParams::validate() const {
     return "flatten_half_r must be in [0, 0.5]";
   if (!(flatten_blur_px >= 0.0)) return "flatten_blur_px must be >= 0";
   if (!(flatten_min_b_px >= 0.0)) return "flatten_min_b_px must be >= 0";
+  if (!(blur_check_below_b_px >= 0.0)) return "blur_check_below_b_px must be >= 0";
+  if (!(blur_check_min_binary >= -1.0 && blur_check_min_binary <= 1.0))
+    return "blur_check_min_binary must be in [-1, 1]";
+  if (!(blur_min_ncc > 0.0 && blur_min_ncc <= 1.0)) return "blur_min_ncc must be in (0, 1]";
+  if (!(blur_min_margin_over_blob >= -2.0 && blur_min_margin_over_blob <= 2.0))
+    return "blur_min_margin_over_blob must be in [-2, 2]";
+  for (const double sg : blur_sigmas_px)
+    if (!(sg > 0.0 && sg <= 5.0)) return "blur_sigmas_px must be in (0, 5]";
   return {};
 }
 
@@ -526,10 +535,132 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
       best_yaw = yaw0_deg + 90.0 * hyp;
     }
   }
+  // Step 5b (not in the paper): a small pad that blur took its bars from is compared with the
+  // blurred design instead (LandpadMatchParams::blur_*).
+  if (best_score < params_.min_score && best_score >= params_.blur_check_min_binary &&
+      b_px < params_.blur_check_below_b_px) {
+    const double blurred = blurred_design_ncc(H, best_yaw, base);
+    if (blurred >= params_.blur_min_ncc)
+      best_score = std::max(best_score, blurred - (params_.blur_min_ncc - params_.min_score));
+  }
   out.score = std::clamp(best_score, -1.0, 1.0);
   out.R_cam_pad = rotation_from_normal_and_yaw(pose.n_in_cam, deg2rad(best_yaw), forward_in_cam);
   out.yaw_deg = pad_yaw_deg(out.R_cam_pad, forward_in_cam);
   return out;
+}
+
+double LandpadMatcher::blurred_design_ncc(const Eigen::Matrix3d& H, double yaw_deg,
+                                          const std::vector<float>& base) const {
+  namespace d = landpad_design;
+  const int N = params_.patch_size_px;
+  const double step = 2.0 * params_.patch_half_extent_r / N;
+  const double c0 = 0.5 * N - 0.5;
+  // The image is rendered on a grid of 1 px cells aligned with the ellipse's axes (u1 the
+  // major, u2 the minor direction at the pad's centre, the singular vectors of the homography's
+  // Jacobian there), centred on the pad's image centre c.
+  const Eigen::Vector3d qc = H.col(2);
+  const Eigen::Vector2d c = qc.head<2>() / qc.z();
+  const Eigen::Matrix2d J =
+      (H.topLeftCorner<2, 2>() - qc.head<2>() * H.block<1, 2>(2, 0) / qc.z()) / qc.z();
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(J, Eigen::ComputeFullU);
+  const Eigen::Vector2d u1 = svd.matrixU().col(0), u2 = svd.matrixU().col(1);
+  double sigma_max = 0.0;
+  for (const double sg : params_.blur_sigmas_px) sigma_max = std::max(sigma_max, sg);
+  const int margin = static_cast<int>(std::ceil(3.0 * sigma_max)) + 2;
+  // Half sizes: the ring's extent (perspective makes the far half larger: 15 %) and the margin.
+  const int S0 = static_cast<int>(std::ceil(1.15 * svd.singularValues()(0))) + margin;
+  const int T0 = static_cast<int>(std::ceil(1.15 * svd.singularValues()(1))) + margin;
+  if (S0 > 200 || T0 > 200) return -2.0;
+  const int W = 2 * S0 + 1, Hh = 2 * T0 + 1;
+  thread_local cv::Mat design, blob, blurred;
+  design.create(Hh, W, CV_32FC1);
+  blob.create(Hh, W, CV_32FC1);
+  // The blob: the H's box |x| <= bar outer x, |y| <= bar half height, uniformly as dark as the
+  // H is on average over it.
+  const double h_area = 4.0 * (d::kBarOuterX - d::kBarInnerX) * d::kBarHalfHeight +
+                        4.0 * d::kBarInnerX * d::kCrossHalfHeight;
+  const float blob_dark = static_cast<float>(h_area / (4.0 * d::kBarOuterX * d::kBarHalfHeight));
+  const Eigen::Matrix3d H_inv = H.inverse();
+  const double cy = std::cos(deg2rad(yaw_deg)), sy = std::sin(deg2rad(yaw_deg));
+  for (int i = 0; i < Hh; ++i) {
+    float* drow = design.ptr<float>(i);
+    float* brow = blob.ptr<float>(i);
+    for (int j = 0; j < W; ++j) {
+      float dark = 0.0f, dark_blob = 0.0f;
+      for (const double dt : {-0.25, 0.25}) {  // 2 x 2 samples per cell
+        for (const double ds : {-0.25, 0.25}) {
+          const Eigen::Vector2d px = c + (j - S0 + ds) * u1 + (i - T0 + dt) * u2;
+          const Eigen::Vector3d q = H_inv * Eigen::Vector3d(px.x(), px.y(), 1.0);
+          if (!(q.z() > 0.0)) continue;
+          // Pad frame at yaw 0 -> the reference's frame: turned back by the yaw.
+          const double xb = q.x() / q.z(), yb = q.y() / q.z();
+          const double x = cy * xb + sy * yb, y = -sy * xb + cy * yb;
+          dark += d::is_black(x, y) ? 0.25f : 0.0f;
+          const double rho2 = x * x + y * y;
+          if (rho2 <= 1.0 && rho2 >= d::kRingInner * d::kRingInner)
+            dark_blob += 0.25f;
+          else if (std::abs(x) <= d::kBarOuterX && std::abs(y) <= d::kBarHalfHeight)
+            dark_blob += 0.25f * blob_dark;
+        }
+      }
+      drow[j] = dark;
+      brow[j] = dark_blob;
+    }
+  }
+  // The patch's values over the inner disc (as step 5 sees them, turned by the yaw) and where
+  // those pad points fall on the grid.
+  const size_t n = inner_idx_.size();
+  thread_local std::vector<float> v, gs, gt;
+  v.resize(n);
+  gs.resize(n);
+  gt.resize(n);
+  double sum_v = 0.0;
+  for (size_t m = 0; m < n; ++m) {
+    const double xr = inner_xd_[m], yr = inner_yd_[m];
+    const double x = cy * xr - sy * yr, y = sy * xr + cy * yr;  // pad frame at yaw 0
+    const double jb = x / step + c0, ib = c0 - y / step;        // inside: the patch's margin
+    const int j0 = static_cast<int>(jb), i0 = static_cast<int>(ib);
+    const float fx = static_cast<float>(jb - j0), fy = static_cast<float>(ib - i0);
+    const float* r0 = &base[static_cast<size_t>(i0) * N + j0];
+    const float* r1 = r0 + N;
+    const float top = r0[0] + fx * (r0[1] - r0[0]), bot = r1[0] + fx * (r1[1] - r1[0]);
+    v[m] = top + fy * (bot - top);
+    sum_v += v[m];
+    const Eigen::Vector3d q = H * Eigen::Vector3d(x, y, 1.0);
+    const Eigen::Vector2d p = q.head<2>() / q.z() - c;
+    gs[m] = static_cast<float>(std::clamp(u1.dot(p) + S0, 0.0, W - 1.001));
+    gt[m] = static_cast<float>(std::clamp(u2.dot(p) + T0, 0.0, Hh - 1.001));
+  }
+  const double mean_v = sum_v / static_cast<double>(n);
+  double var_v = 0.0;
+  for (const float x : v) var_v += (x - mean_v) * (x - mean_v);
+  if (var_v < 1e-6) return -2.0;
+  // Grey NCC of the patch with a blurred rendering (1 = dark, hence the sign).
+  auto ncc = [&](const cv::Mat& img) {
+    double se = 0.0, see = 0.0, sev = 0.0;
+    for (size_t m = 0; m < n; ++m) {
+      const int x0 = static_cast<int>(gs[m]), y0 = static_cast<int>(gt[m]);
+      const float fx = gs[m] - static_cast<float>(x0), fy = gt[m] - static_cast<float>(y0);
+      const float* r0 = img.ptr<float>(y0) + x0;
+      const float* r1 = img.ptr<float>(y0 + 1) + x0;
+      const float top = r0[0] + fx * (r0[1] - r0[0]), bot = r1[0] + fx * (r1[1] - r1[0]);
+      const double e = top + fy * (bot - top);
+      se += e;
+      see += e * e;
+      sev += e * (v[m] - mean_v);
+    }
+    const double var_e = see - se * se / static_cast<double>(n);
+    return var_e > 1e-9 ? -sev / std::sqrt(var_e * var_v) : -2.0;
+  };
+  double best = -2.0, best_sigma = 0.0;
+  for (const double sg : params_.blur_sigmas_px) {
+    cv::GaussianBlur(design, blurred, cv::Size(0, 0), sg, sg, cv::BORDER_REPLICATE);
+    const double score = ncc(blurred);
+    if (score > best) best = score, best_sigma = sg;
+  }
+  if (best < params_.blur_min_ncc) return best;
+  cv::GaussianBlur(blob, blurred, cv::Size(0, 0), best_sigma, best_sigma, cv::BORDER_REPLICATE);
+  return best - ncc(blurred) >= params_.blur_min_margin_over_blob ? best : -2.0;
 }
 
 LandpadMatch LandpadMatcher::match(const PadImage& image, const Eigen::Matrix3d& K_rect,

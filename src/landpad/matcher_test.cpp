@@ -283,6 +283,82 @@ TEST(Matcher, ShadowAcrossThePadIsFlattenedAway) {
   EXPECT_LT(yaw_err[yaw_err.size() / 2], 1.0);
 }
 
+/// Motion blur (a line of length_px at angle_deg, as eval detect's degradation) then Gaussian
+/// noise of sigma grey levels.
+cv::Mat motion_blurred(const cv::Mat& img, double length_px, double angle_deg, double sigma,
+                       unsigned seed) {
+  const int k = 2 * static_cast<int>(std::ceil(0.5 * length_px)) + 3;
+  cv::Mat kernel = cv::Mat::zeros(k, k, CV_32FC1);
+  const double c = 0.5 * (k - 1), ca = std::cos(deg2rad(angle_deg)),
+               sa = std::sin(deg2rad(angle_deg));
+  for (int s = 0; s <= 40; ++s) {  // the line, densely sampled, bilinear splats
+    const double t = (s / 40.0 - 0.5) * length_px;
+    const double x = c + t * ca, y = c + t * sa;
+    const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+    const float fx = static_cast<float>(x - x0), fy = static_cast<float>(y - y0);
+    kernel.at<float>(y0, x0) += (1 - fx) * (1 - fy);
+    kernel.at<float>(y0, x0 + 1) += fx * (1 - fy);
+    kernel.at<float>(y0 + 1, x0) += (1 - fx) * fy;
+    kernel.at<float>(y0 + 1, x0 + 1) += fx * fy;
+  }
+  kernel /= cv::sum(kernel)[0];
+  cv::Mat f, noise(img.size(), CV_32FC1);
+  img.convertTo(f, CV_32FC1);
+  cv::filter2D(f, f, -1, kernel, {-1, -1}, 0, cv::BORDER_REPLICATE);
+  cv::theRNG().state = seed;
+  cv::randn(noise, 0.0, sigma);
+  cv::Mat out;
+  cv::Mat(f + noise).convertTo(out, CV_8UC1);
+  return out;
+}
+
+TEST(Matcher, BlurredSmallPadsAreVerifiedAgainstTheBlurredDesignAndBlurredLettersAreNot) {
+  // Pads of b 5-8 px under motion blur of 3.5-5.5 px: the binary NCC of the paper's step 5 rejects
+  // most; the blur-matched check (LandpadMatchParams::blur_*) verifies them from their true
+  // ellipse, and still rejects every ring distractor seen the same way.
+  LandpadMatchParams off_params;
+  off_params.blur_check_below_b_px = 0.0;
+  const LandpadMatcher with_check, without_check(off_params);
+  std::mt19937 rng(505);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  std::vector<std::pair<test::PadView, std::array<double, 2>>> views;  // view, blur length, angle
+  while (views.size() < 40) {
+    const auto v = test::random_forward_view(rng, kR, 78.0, 0.15);
+    const Eigen::Matrix3d C =
+        project_circle(test::rect_K(v.camera), v.R_cam_pad, v.p_pad_in_cam, kR);
+    const double b = ellipse_from_conic(C)->b;
+    if (b < 5.0 || b >= 8.0) continue;
+    views.push_back({v, {3.5 + 2.0 * U(rng), 180.0 * U(rng)}});
+  }
+  auto run = [&](const LandpadMatcher& matcher, const test::PadDesign& design) {
+    int accepted = 0;
+    for (size_t i = 0; i < views.size(); ++i) {
+      const auto& [v, blur] = views[i];
+      const Eigen::Matrix3d K = test::rect_K(v.camera);
+      test::RenderOptions ro;
+      ro.supersampling = 2;
+      const cv::Mat img =
+          motion_blurred(test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR, design, ro), blur[0],
+                         blur[1], 4.0, static_cast<unsigned>(i + 1));
+      const Eigen::Matrix3d C = project_circle(K, v.R_cam_pad, v.p_pad_in_cam, kR);
+      const auto sols = conic_pose(C, K, kR);
+      accepted += matcher.match({img, nullptr}, K, sols, forward_in_camera(v.camera)).is_landpad;
+    }
+    return accepted;
+  };
+  const int ok_with = run(with_check, test::design_landpad);
+  const int ok_without = run(without_check, test::design_landpad);
+  std::printf("blurred pads, b 5-8 px: %d / %zu verified with the check, %d / %zu without\n",
+              ok_with, views.size(), ok_without, views.size());
+  EXPECT_GE(ok_with, 34);  // 85 %
+  EXPECT_GE(ok_with, ok_without + 4);
+  for (const auto& d : test::ring_distractors()) {
+    const int accepted = run(with_check, d.design);
+    std::printf("blurred distractor %-12s accepted %d\n", d.name, accepted);
+    EXPECT_EQ(accepted, 0) << d.name;
+  }
+}
+
 TEST(Matcher, RejectsDistractors) {
   const LandpadMatcher matcher;
   std::vector<test::NamedDesign> designs = test::ring_distractors();

@@ -166,6 +166,11 @@ bool any_believable(const std::vector<RankedPose>& ranked, double max_distance_m
   });
 }
 
+LandpadMatchParams without_blur_check(LandpadMatchParams p) {
+  p.blur_check_below_b_px = 0.0;
+  return p;
+}
+
 }  // namespace
 
 std::optional<RefinedCandidate> refine_candidate_by_match(const LandpadMatcher& matcher,
@@ -256,7 +261,8 @@ PadDetector::PadDetector(const CameraInfo& cam, CameraId camera, PadDetectorPara
       params_(std::move(params)),
       rectifier_(cam),
       ellipse_detector_(params_.ellipse),
-      matcher_(params_.match) {}
+      matcher_(params_.match),
+      refine_matcher_(without_blur_check(params_.match)) {}
 
 PadDetector::~PadDetector() = default;
 
@@ -383,7 +389,7 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
           match.score >= params_.refine_rejected_min_score &&
           refined < params_.refine_rejected_max) {
         ++refined;
-        if (auto rc = refine_candidate_by_match(matcher_, pad_image, K_rect, el, radius_used,
+        if (auto rc = refine_candidate_by_match(refine_matcher_, pad_image, K_rect, el, radius_used,
                                                 params_.pad_radius_m, forward);
             rc && rc->match.is_landpad && rc->match.score >= params_.refine_accept_min_score) {
           std::vector<RankedPose> rk = rank_poses(rc->solutions, up, params_.disambiguation);

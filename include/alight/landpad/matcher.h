@@ -68,6 +68,29 @@ struct LandpadMatchParams {
   /// Smaller pads (b below this, px) are left as they are: the closing then also lifts the
   /// blurred strokes (seed 1, b 5-8 px: 88.8 % with this, 87.8 % with 0).
   double flatten_min_b_px = 6.0;
+  /// Blur-matched check (not in the paper): a small pad under motion blur or defocus loses its
+  /// thin bars to Otsu's threshold (the binary NCC of step 5 then stays at 0.3-0.55 for a true
+  /// pad of b 5-8 px), although its grey levels still show a blurred H. A candidate whose pad
+  /// scale b (px per r, about the minor semi-axis) is below blur_check_below_b_px and whose
+  /// binary NCC lies in [blur_check_min_binary, min_score) is compared with the expected image
+  /// instead: the whole design (ring and H, at the found yaw) rendered through the candidate's
+  /// own homography, blurred by an isotropic Gaussian of each of blur_sigmas_px, sampled where
+  /// the patch was; the best grey-level NCC over the inner disc must reach blur_min_ncc, and beat
+  /// the same NCC with the H replaced by a uniform dark rectangle (its box, its mean darkness) by
+  /// blur_min_margin_over_blob: a blurred H must be told from a blurred blob. A passing
+  /// candidate scores its grey NCC shifted by blur_min_ncc - min_score (the threshold maps onto
+  /// min_score). A blur in the image is stretched 3-5x along the minor axis in the canonical
+  /// patch, so a reference blurred in the patch does not match it (tried in session 17).
+  /// `alight eval detect --n 1500`, seeds 1-8, 5-8 px recall (view <= 80 deg): 88.8 / 89.9 /
+  /// 87.8 / 91.5 / 87.6 / 91.2 / 89.6 / 87.2 % without, 91.0 / 92.9 / 90.5 / 93.8 / 90.7 / 92.2 /
+  /// 90.2 / 90.4 % with; frames with a false detection the same on every seed (0-2); without the
+  /// blob margin one more on seed 5 and one on seed 7; `bench detect` match +0.02-0.05 ms.
+  /// 0 disables.
+  double blur_check_below_b_px = 10.0;
+  double blur_check_min_binary = 0.2;
+  double blur_min_ncc = 0.85;
+  double blur_min_margin_over_blob = 0.1;
+  std::array<double, 4> blur_sigmas_px = {0.6, 1.1, 1.7, 2.4};  ///< rectified pixels
   /// Error message if inconsistent, empty if valid.
   std::string validate() const;
 };
@@ -121,6 +144,12 @@ class LandpadMatcher {
  private:
   SolutionMatch match_solution(const PadImage& image, const Eigen::Matrix3d& K_rect,
                                const CirclePose& pose, const Eigen::Vector3d& forward_in_cam) const;
+  /// The blur-matched check's score (LandpadMatchParams::blur_*): the best grey NCC of the
+  /// patch `base` (step 1's, pad frame at yaw 0) with the design rendered at yaw_deg through
+  /// H (pad units of r -> rectified pixels) and blurred; -2 when the blob explains it as well
+  /// (margin) or the candidate is too large to render.
+  double blurred_design_ncc(const Eigen::Matrix3d& H, double yaw_deg,
+                            const std::vector<float>& base) const;
 
   LandpadMatchParams params_;
   cv::Mat reference_;  ///< patch_size^2, 1 = black

@@ -199,6 +199,9 @@ class PadDetector {
   Rectifier rectifier_;
   EllipseDetector ellipse_detector_;
   LandpadMatcher matcher_;
+  /// The refinement's (step 3a): without the blur-matched check, whose threshold would make the
+  /// coordinate ascent's score jump (and which costs a rendering per step).
+  LandpadMatcher refine_matcher_;
   cv::Mat gray_, rectified_;
   std::vector<Ellipse> ellipses_;
 };
