@@ -570,8 +570,9 @@ double LandpadMatcher::blurred_design_ncc(const Eigen::Matrix3d& H, double yaw_d
   // Half sizes: the ring's extent (perspective makes the far half larger: 15 %) and the margin.
   const int S0 = static_cast<int>(std::ceil(1.15 * svd.singularValues()(0))) + margin;
   const int T0 = static_cast<int>(std::ceil(1.15 * svd.singularValues()(1))) + margin;
-  if (S0 > 200 || T0 > 200) return -2.0;
   const int W = 2 * S0 + 1, Hh = 2 * T0 + 1;
+  // At most about 0.3 ms per check: a 10 px thin ellipse over 100 px long is a view beyond 84 deg.
+  if (W * Hh > 12000) return -2.0;
   thread_local cv::Mat design, blob, blurred;
   design.create(Hh, W, CV_32FC1);
   blob.create(Hh, W, CV_32FC1);
