@@ -232,6 +232,9 @@ EllipseParams pad_ellipse_params() {
   // `alight bench detect --frames 100` total 2.94-2.95 -> 3.07-3.11 ms (more arcs to group and
   // candidates to match), past the 3 ms target.
   p.single_arc_min_px = 0;
+  // Arcs 20 px apart at most (the general detector's 30 px: seed 3's 5-8 px recall 90.5 -> 89.9 %,
+  // `bench detect` total +0.3 ms).
+  p.group_max_gap_px = 20.0;
   return p;
 }
 

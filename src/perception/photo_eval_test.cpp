@@ -244,7 +244,11 @@ PileCounts count_on_piles(EllipseDetector& first, EllipseDetector& second) {
 // joins outline pieces that the strict band missed (40 scenes: of the 179 outlines visible
 // >= 60 %, 122 found with it and 118 without; 12 false ones either way).
 TEST(PhotoEval, TheLooseCompletionFindsBrokenOutlinesOfOcclusionScenes) {
-  EllipseDetector strict{EllipseParams{}}, loose{loose_completion(EllipseParams{})};
+  // At the grouping's gap of 20 px (the default's 30 px joins some of those pieces itself: 118 ->
+  // 121 then).
+  EllipseParams base;
+  base.group_max_gap_px = 20.0;
+  EllipseDetector strict{base}, loose{loose_completion(base)};
   const auto [truth, found, false_pos] = count_on_piles(strict, loose);
   EXPECT_EQ(truth, 179);
   EXPECT_GE(found[1], found[0] + 4) << found[0] << " -> " << found[1];

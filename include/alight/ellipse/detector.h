@@ -66,7 +66,12 @@ struct EllipseParams {
   double single_arc_min_sagitta_px = 0.4;  ///< [px]
   double single_arc_max_rms_px = 0.5;      ///< [px]
   // Step 5: grouping.
-  double group_max_gap_px = 20.0;     ///< end point of one arc to start of the next [px]
+  /// End point of one arc to start of the next [px]. `alight eval ellipses --synthetic 200`:
+  /// outlines >= 90 / 60-90 % visible found 396 / 187 at 20 px, 405 / 194 at 30 (false 72 -> 73;
+  /// 411 / 202 at 40); photographs: opencv-doc 23 / 14 -> 23 / 13, held-out skimage 35 / 10 ->
+  /// 35 / 9 (found / false), 20 % more time (still 1.9x faster than EdgeDrawing). The landpad
+  /// pipeline keeps 20 (pad_ellipse_params).
+  double group_max_gap_px = 30.0;
   double group_max_turn_deg = 60.0;   ///< end tangent to start tangent across a gap [deg]
   double group_back_turn_deg = 15.0;  ///< tolerated turn against the convexity across a gap [deg]
   /// End points are pixel positions, so a gap's direction is known only to about
