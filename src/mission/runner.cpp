@@ -82,8 +82,16 @@ void MissionRunner::fuse_slam(const slam::SlamOutput& so, RunOutcome& out) {
     }
     // A scale measured against the pad (pairs of SLAM and conic-pose displacements of the same
     // frames) is far better than what the filter learns from the flow: restart the filter's scale
-    // error on it, with its std, each time a new landpad pair came in.
-    if (so.scale_landpad_pairs >= kMinLandpadPairs && so.scale_landpad_pairs > slam_ref_landpad_pairs_ &&
+    // error on it, with its std, each time a new landpad pair came in, and from then on each time
+    // the SLAM's estimate moved (a navdata pair joined the landpad-backed estimate): the filter
+    // follows the SLAM's scale instead of drifting toward the flow's own per-flight scale error
+    // through its walk. `alight eval land --runs 12 --envelope wide --seed 1001 --no-baseline`:
+    // navigation error 3.4 -> 2.8 cm (the SLAM's scale as fused 2.3 -> 1.6 %); `--envelope far
+    // --seed 11 --runs 10`: 2.4 -> 2.3 cm.
+    const bool moved =
+        slam_ref_landpad_pairs_ >= kMinLandpadPairs && so.scale_m_per_unit != slam_ref_scale_;
+    if (so.scale_landpad_pairs >= kMinLandpadPairs &&
+        (so.scale_landpad_pairs > slam_ref_landpad_pairs_ || moved) &&
         so.scale_rel_std < kLandpadScaleMaxRelStd) {
       slam_ref_scale_ = so.scale_m_per_unit;
       slam_ref_landpad_pairs_ = so.scale_landpad_pairs;

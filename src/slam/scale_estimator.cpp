@@ -17,6 +17,14 @@ std::string ScaleParams::validate() const {
   if (min_pairs < 1 || max_pairs < min_pairs) return "scale: need 1 <= min_pairs <= max_pairs";
   if (rounds < 1) return "scale: rounds must be >= 1";
   if (!(recency_tau_s >= 0)) return "scale: recency_tau_s must be >= 0";
+  if (!(floor_interval_s >= 0) || !(floor_weight >= 0))
+    return "scale: floor_interval_s and floor_weight must be >= 0";
+  if (floor_min_points < 3) return "scale: floor_min_points must be >= 3";
+  if (floor_min_observations < 2) return "scale: floor_min_observations must be >= 2";
+  if (floor_recent_keyframes < 1) return "scale: floor_recent_keyframes must be >= 1";
+  if (!(floor_band_rel > 0 && floor_band_rel < 0.5))
+    return "scale: floor_band_rel must be in (0, 0.5)";
+  if (!(floor_min_height_m > 0)) return "scale: floor_min_height_m must be positive";
   return {};
 }
 
@@ -57,7 +65,7 @@ void ScaleEstimator::clear() {
   valid_ = false;
   scale_ = 1.0;
   rel_std_ = 1.0;
-  inliers_ = landpad_inliers_ = 0;
+  inliers_ = landpad_inliers_ = floor_inliers_ = 0;
 }
 
 double ScaleEstimator::closed_form(const std::vector<ScalePair>& pairs, const std::vector<bool>& use,
@@ -157,10 +165,11 @@ void ScaleEstimator::estimate() {
   // Relative std: residual spread of the inliers over the information sum |p|^2 (axis- and
   // recency-weighted; the spread with the effective number of pairs (sum r)^2 / sum r^2).
   double info = 0, r2 = 0, sw = 0, sw2 = 0;
-  int k = 0, k_landpad = 0;
+  int k = 0, k_landpad = 0, k_floor = 0;
   for (std::size_t i = 0; i < n; ++i) {
     if (!use[i]) continue;
     k_landpad += pairs_[i].from_landpad ? 1 : 0;
+    k_floor += pairs_[i].from_floor ? 1 : 0;
     const Eigen::Vector3d w = weights(pairs_[i], q);
     info += rw[i] * pairs_[i].visual.cwiseProduct(pairs_[i].visual).dot(w);
     const double r = weighted_residual(pairs_[i], lambda, q);
@@ -176,6 +185,7 @@ void ScaleEstimator::estimate() {
   rel_std_ = info > 0 ? sigma_r / std::sqrt(info) / lambda : 1.0;
   inliers_ = k;
   landpad_inliers_ = k_landpad;
+  floor_inliers_ = k_floor;
   valid_ = true;
 }
 

@@ -188,6 +188,7 @@ struct MonocularSlam::Impl {
   };
   std::optional<ScaleSample> scale_anchor;
   std::deque<ScaleSample> scale_queue;  ///< waiting for the sonar readings after their time
+  TimeNs last_floor_pair_ns = -1;  ///< the newest floor pair's time (ScaleParams::floor_interval_s)
 
   /// A pose kept relative to a keyframe, so that bundle adjustment moves it with the keyframe
   /// (the stored map pose stands in if the keyframe was culled).
@@ -628,6 +629,7 @@ struct MonocularSlam::Impl {
     scale.clear();
     scale_anchor.reset();
     scale_queue.clear();
+    last_floor_pair_ns = -1;
 
     Keyframe kf0;
     kf0.id = map.next_kf_id++;
@@ -1016,8 +1018,9 @@ struct MonocularSlam::Impl {
       out.scale_m_per_unit = current_scale();
       out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
     out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
-      out.tracking_ms = ms_since(t0);
-      return out;
+    out.scale_floor_pairs = scale.valid() ? scale.floor_inliers() : 0;
+    out.tracking_ms = ms_since(t0);
+    return out;
     }
     const cv::Mat grey = to_grey(frame.image);
     std::vector<cv::Mat> pyr;
@@ -1061,6 +1064,7 @@ struct MonocularSlam::Impl {
     out.scale_m_per_unit = current_scale();
     out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
     out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
+    out.scale_floor_pairs = scale.valid() ? scale.floor_inliers() : 0;
     out.metric = initialized && scale.valid() && scale_is_metric();
     stats.keyframes = static_cast<int>(map.keyframes.size());
     stats.map_points = static_cast<int>(map.points.size());
@@ -1266,6 +1270,7 @@ struct MonocularSlam::Impl {
       s.c_metric = (T_odom_body * mount.T_body_cam).translation();
       s.jumps = odo->ground_jumps;
       s.sonar_valid = z.has_value();
+      if (s.sonar_valid) add_floor_pair(s);
       if (!scale_anchor) {
         scale_anchor = s;
         continue;
@@ -1284,6 +1289,80 @@ struct MonocularSlam::Impl {
                      pair.metric.x(), pair.metric.y(), pair.metric.z(), pair.vertical_valid, used, scale.scale());
       scale_anchor = s;
     }
+  }
+
+  /// The camera's height above the floor in map units: the densest level of the map points
+  /// below it along gravity (odom's z), looked for within 0.6-1.6 times the height the current
+  /// scale expects (the floor: the lowest large horizontal surface; a box's top holds few points),
+  /// among the points that at least floor_min_observations keyframes saw (a young point's depth
+  /// is poor), one of them among the newest floor_recent_keyframes (the floor in view); the mean
+  /// over the points within floor_band_rel of it, re-centred three times. nullopt without
+  /// floor_min_points there.
+  std::optional<double> floor_depth_map(const Eigen::Vector3d& c_odom_axes_map,
+                                        double expected_map) const {
+    const Eigen::Vector3d up_map = R_odom_map.transpose() * Eigen::Vector3d::UnitZ();
+    const double lo = 0.6 * expected_map, hi = 1.6 * expected_map,
+                 band = p.scale.floor_band_rel * expected_map;
+    const std::size_t min_obs = static_cast<std::size_t>(p.scale.floor_min_observations);
+    int min_kf = -1;  // the oldest of the newest floor_recent_keyframes
+    int k = 0;
+    for (auto it = map.keyframes.rbegin();
+         it != map.keyframes.rend() && k < p.scale.floor_recent_keyframes; ++it, ++k)
+      min_kf = it->first;
+    thread_local std::vector<double> depths;
+    depths.clear();
+    for (const auto& [id, mp] : map.points) {
+      if (mp.observations.size() < min_obs ||
+          std::none_of(mp.observations.begin(), mp.observations.end(),
+                       [&](const PointObservation& o) { return o.kf_id >= min_kf; }))
+        continue;
+      const double d = c_odom_axes_map.z() - up_map.dot(mp.p_map);
+      if (d >= lo && d <= hi) depths.push_back(d);
+    }
+    if (static_cast<int>(depths.size()) < p.scale.floor_min_points) return std::nullopt;
+    std::sort(depths.begin(), depths.end());
+    // The window of 2 band holding the most points (two pointers over the sorted depths).
+    std::size_t best_i = 0, best_n = 0;
+    for (std::size_t i = 0, j = 0; i < depths.size(); ++i) {
+      while (j < depths.size() && depths[j] <= depths[i] + 2.0 * band) ++j;
+      if (j - i > best_n) best_n = j - i, best_i = i;
+    }
+    double level = depths[best_i] + band;
+    std::size_t n = 0;
+    for (int it = 0; it < 3; ++it) {
+      double sum = 0.0;
+      n = 0;
+      for (const double d : depths)
+        if (std::abs(d - level) <= band) sum += d, ++n;
+      if (n == 0) return std::nullopt;
+      level = sum / static_cast<double>(n);
+    }
+    if (static_cast<int>(n) < p.scale.floor_min_points) return std::nullopt;
+    return level;
+  }
+  /// A floor pair (ScaleParams::floor_interval_s) for a sample whose sonar height is valid.
+  void add_floor_pair(const ScaleSample& s) {
+    if (p.scale.floor_interval_s <= 0 || p.scale.floor_weight <= 0) return;
+    if (last_floor_pair_ns >= 0 && ns_to_s(s.t_ns - last_floor_pair_ns) < p.scale.floor_interval_s)
+      return;
+    const double h_m = s.c_metric.z();  // the camera's height above the floor (odom: floor at 0)
+    if (!(h_m >= p.scale.floor_min_height_m)) return;
+    const Eigen::Vector3d c = visual_centre(s);
+    const auto d = floor_depth_map(c, h_m / current_scale());
+    if (!d) return;
+    ScalePair pair;
+    pair.t0_ns = pair.t1_ns = s.t_ns;
+    pair.visual = Eigen::Vector3d(0.0, 0.0, *d);
+    pair.metric = Eigen::Vector3d(0.0, 0.0, h_m);
+    pair.weight = p.scale.floor_weight;
+    pair.from_floor = true;
+    const bool used = scale.add(pair);
+    last_floor_pair_ns = s.t_ns;
+    if (used) ++stats.floor_pairs;
+    if (p.debug_log)
+      std::fprintf(stderr,
+                   "dbg floor pair %.3f: %.4f map units below, %.4f m -> %.4f (scale %.4f)\n",
+                   ns_to_s(s.t_ns), *d, h_m, h_m / *d, scale.scale());
   }
 
   /// A sample's camera centre (odom axes, map units) in the map as it is now.

@@ -236,6 +236,29 @@ TEST(MonocularSlam, LandpadObservationsGiveTheMetricScale) {
   EXPECT_NEAR(ratio_pad, 1.0, 0.015);
 }
 
+TEST(MonocularSlam, FloorPairsGiveTheMetricScaleWithoutThePad) {
+  // GIVEN the rendered take-off and approach over the room's textured floor, no landpad
+  const Flight& f = approach_flight();
+  const RunResult without =
+      run(f, test_params());  // (off by default: ScaleParams::floor_interval_s)
+  SlamParams on = test_params();
+  on.scale.floor_interval_s = 0.5;
+  const RunResult with = run(f, on);
+  // THEN the camera's height above the map's floor against the sonar's gives pairs, and the
+  // approach's displacements are metric to ~1.5 %; without them only the navdata pairs scale it
+  const double ratio_with = displacement_scale_ratio(f, with, 4.0);
+  const double ratio_without = displacement_scale_ratio(f, without, 4.0);
+  std::printf(
+      "floor pairs %d (%d among the last estimate's inliers); displacement scale over the last 4 "
+      "s: %.4f "
+      "with, %.4f without\n",
+      with.stats.floor_pairs, with.out.back().scale_floor_pairs, ratio_with, ratio_without);
+  EXPECT_EQ(without.stats.floor_pairs, 0);
+  EXPECT_GE(with.stats.floor_pairs, 4);
+  EXPECT_GE(with.out.back().scale_floor_pairs, 3);
+  EXPECT_NEAR(ratio_with, 1.0, 0.015);
+}
+
 TEST(MonocularSlam, LandpadSightingsBeforeTheMapScaleItOnceLocated) {
   // GIVEN the rendered take-off and approach, with the pad's centre in the camera (3 mm noise)
   // only for the frames before the map is initialised

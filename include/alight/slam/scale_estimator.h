@@ -59,6 +59,22 @@ struct ScaleParams {
   /// paper seeds 1-3 within +-0.8 points), and it costs the `metric` status at the end of slow
   /// flights (old pairs fade).
   double recency_tau_s = 0.0;
+  /// Floor pairs (not in the paper's framework; MonocularSlam): the camera's height above the
+  /// floor in the map (the densest level of map points below the camera, along gravity) against
+  /// its metric height (sonar, floor-referenced odom), one pair every floor_interval_s; they hold
+  /// wherever the forward camera sees the floor, also once the pad has left the view. Off by
+  /// default (0): `alight eval land --runs 12 --envelope wide --seed 1001 --no-baseline` took the
+  /// navigation error from 2.8 to 1.9-2.2 cm, but `--envelope far --runs 10 --seed 11` from 2.3
+  /// to 3.8 cm (the SLAM's scale 2.8 % off as fused): in the hall the map's floor comes out 2-6 %
+  /// too close to the camera (the sonar is right; fitting the floor's tilt too did not help), for
+  /// a reason not yet understood (features sliding along the planks' edges?).
+  double floor_interval_s = 0.0;
+  double floor_weight = 0.25;       ///< of a floor pair (one map level serves many pairs)
+  int floor_min_points = 20;        ///< map points at the floor's level (within floor_band_rel)
+  int floor_min_observations = 3;   ///< keyframes that saw a point for it to count
+  int floor_recent_keyframes = 3;   ///< ... one of them among the newest this many
+  double floor_band_rel = 0.03;     ///< the level's half width, relative to the camera's height
+  double floor_min_height_m = 0.3;  ///< lower, the floor is seen too grazing to place it
   std::string validate() const;
 };
 
@@ -71,6 +87,9 @@ struct ScalePair {
   /// The metric side is from the landpad (MonocularSlam::add_landpad_observation), both sides in
   /// the first camera's axes: every axis weighs landpad_weight.
   bool from_landpad = false;
+  /// The pair is a floor pair (ScaleParams::floor_interval_s): the camera's height, not a
+  /// displacement, on the vertical axis.
+  bool from_floor = false;
   /// Weight of this pair relative to others of its kind (a landpad pair whose visual side is a
   /// relocalised pose, not a tracked one, is noisier).
   double weight = 1.0;
@@ -91,6 +110,7 @@ class ScaleEstimator {
   int inliers() const { return inliers_; }
   int rejected() const { return pairs() - inliers_; }
   int landpad_inliers() const { return landpad_inliers_; }  ///< of inliers(), from the landpad
+  int floor_inliers() const { return floor_inliers_; }      ///< of inliers(), floor pairs
   const ScaleParams& params() const { return params_; }
 
   /// The closed form over weighted pairs (no outlier rejection); nullopt-like NaN if undefined.
@@ -109,7 +129,7 @@ class ScaleEstimator {
   std::vector<ScalePair> pairs_;
   bool valid_ = false;
   double scale_ = 1.0, rel_std_ = 1.0;
-  int inliers_ = 0, landpad_inliers_ = 0;
+  int inliers_ = 0, landpad_inliers_ = 0, floor_inliers_ = 0;
 };
 
 }  // namespace alight::slam

@@ -190,6 +190,7 @@ struct SlamOutput {
   /// Landpad pairs among the scale estimator's inliers (add_landpad_observation): the scale is
   /// then measured against the pad's metric size, not only against the navdata.
   int scale_landpad_pairs = 0;
+  int scale_floor_pairs = 0;  ///< of the scale estimate's inlier pairs, floor pairs
   /// Body pose in the odom frame, metres. While lost or not initialised: the prior (or the
   /// navdata dead reckoning), with a large position_std_m; do not fuse it then.
   Eigen::Isometry3d T_odom_body = Eigen::Isometry3d::Identity();
@@ -224,6 +225,7 @@ struct SlamStats {
   double mapping_wait_ms_total = 0.0;  ///< time the tracker waited for a late mapping job
   int scale_pairs = 0, scale_pairs_rejected = 0;
   int landpad_observations = 0, landpad_pairs = 0;  ///< add_landpad_observation calls; pairs made
+  int floor_pairs = 0;           ///< floor pairs made (ScaleParams::floor_interval_s)
   int premap_landpad_pairs = 0;  ///< of landpad_pairs, from sightings before the map (premap_landpad_frames)
   bool first_view_anchored = false;  ///< the map was re-anchored on the first frame (anchor_first_view)
   double anchor_shift_m = 0.0;       ///< how far that moved the output (metres)
