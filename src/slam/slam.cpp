@@ -1017,10 +1017,10 @@ struct MonocularSlam::Impl {
       out.T_odom_body = prior_or_odometry(frame.t_capture_ns, prior);
       out.scale_m_per_unit = current_scale();
       out.scale_rel_std = scale.valid() ? scale.rel_std() : 0.2;
-    out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
-    out.scale_floor_pairs = scale.valid() ? scale.floor_inliers() : 0;
-    out.tracking_ms = ms_since(t0);
-    return out;
+      out.scale_landpad_pairs = scale.valid() ? scale.landpad_inliers() : 0;
+      out.scale_floor_pairs = scale.valid() ? scale.floor_inliers() : 0;
+      out.tracking_ms = ms_since(t0);
+      return out;
     }
     const cv::Mat grey = to_grey(frame.image);
     std::vector<cv::Mat> pyr;
