@@ -51,6 +51,14 @@ inline bool sample_bilinear(const cv::Mat& g, double u, double v, float* out) {
   return inside;
 }
 
+/// The Jacobian of the pad-plane-to-image homography H (pad units of r -> pixels) at the pad's
+/// centre (pad point (0, 0)): pixels per unit of r; its singular values are about the ellipse's
+/// semi-axes a and b, its left singular vectors their image directions.
+inline Eigen::Matrix2d centre_jacobian(const Eigen::Matrix3d& H) {
+  const Eigen::Vector3d qc = H.col(2);
+  return (H.topLeftCorner<2, 2>() - qc.head<2>() * H.block<1, 2>(2, 0) / qc.z()) / qc.z();
+}
+
 }  // namespace
 
 std::string LandpadMatchParams::validate() const {
@@ -282,8 +290,7 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
   // semi-axis b), the smaller singular value of the homography's Jacobian there.
   double b_px = 0.0;
   {
-    const Eigen::Matrix2d J =
-        (H.topLeftCorner<2, 2>() - qc.head<2>() * H.block<1, 2>(2, 0) / qc.z()) / qc.z();
+    const Eigen::Matrix2d J = centre_jacobian(H);
     const double e = 0.5 * (J.squaredNorm());
     const double d = std::abs(J.determinant());
     b_px = std::sqrt(std::max(0.0, e - std::sqrt(std::max(0.0, e * e - d * d))));
@@ -560,9 +567,7 @@ double LandpadMatcher::blurred_design_ncc(const Eigen::Matrix3d& H, double yaw_d
   // Jacobian there), centred on the pad's image centre c.
   const Eigen::Vector3d qc = H.col(2);
   const Eigen::Vector2d c = qc.head<2>() / qc.z();
-  const Eigen::Matrix2d J =
-      (H.topLeftCorner<2, 2>() - qc.head<2>() * H.block<1, 2>(2, 0) / qc.z()) / qc.z();
-  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(J, Eigen::ComputeFullU);
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(centre_jacobian(H), Eigen::ComputeFullU);
   const Eigen::Vector2d u1 = svd.matrixU().col(0), u2 = svd.matrixU().col(1);
   double sigma_max = 0.0;
   for (const double sg : params_.blur_sigmas_px) sigma_max = std::max(sigma_max, sg);
