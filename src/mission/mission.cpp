@@ -112,6 +112,7 @@ void Mission::face_pad(const EkfEstimate& e) {
 void Mission::start_approach(const EkfEstimate& e, TimeNs t) {
   const Setpoint target = over_pad(e, params_.approach_altitude_m);
   setpoint_ = target;
+  approach_near_since_ns_ = -1;
   go(MissionState::kApproach, t,
      fmt::format("facing the pad; flying {:.2f} m to the target, climbing to {:.1f} m",
                  (target.p_world_m - e.p_world_m).head<2>().norm(), params_.approach_altitude_m));
@@ -362,13 +363,22 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
     case MissionState::kApproach: {
       setpoint_ = over_pad(e, params_.approach_altitude_m);
       const double err = (setpoint_.p_world_m - e.p_world_m).head<2>().norm();
+      const bool at_altitude = std::abs(e.p_world_m.z() - params_.approach_altitude_m) < 0.1;
+      if (approach_near_since_ns_ < 0 && err < params_.approach_fallback_tolerance_m && at_altitude)
+        approach_near_since_ns_ = t;
+      const bool near_long = approach_near_since_ns_ >= 0 &&
+                             err < params_.approach_fallback_tolerance_m &&
+                             ns_to_s(t - approach_near_since_ns_) >= params_.approach_fallback_s;
       if (!pad_trusted) {
         abort(t, "the pad's estimated position is not trustworthy");
-      } else if (held(err < params_.approach_tolerance_m && speed < params_.approach_speed_tolerance_mps &&
-                          std::abs(e.p_world_m.z() - params_.approach_altitude_m) < 0.1,
-                      0.2)) {
+      } else if (held(err < params_.approach_tolerance_m &&
+                          speed < params_.approach_speed_tolerance_mps && at_altitude,
+                      0.2) ||
+                 near_long) {
         approach_end_ns_ = t;
-        go(MissionState::kSwitchToBottom, t, fmt::format("at the target (error {:.3f} m)", err));
+        go(MissionState::kSwitchToBottom, t,
+           fmt::format("at the target (error {:.3f} m{})", err,
+                       near_long ? ", after settling" : ""));
       } else if (in_state_s(t) > 25.0) {
         abort(t, "did not reach the target point in 25 s");
       }

@@ -207,6 +207,40 @@ TEST(Mission, SwaysSidewaysForTheSlamMapBeforeTheApproach) {
   }
 }
 
+// GIVEN the approach's estimate 3.5 cm from the target (within the fallback tolerance, not the
+// tolerance), WHEN it stays there, THEN the approach goes on until approach_fallback_s has
+// passed, and an estimate 1 cm from the target ends it after 0.2 s.
+TEST(Mission, ApproachEndsWithinTheToleranceOrAfterSettlingNearIt) {
+  const MissionParams p;
+  ASSERT_GT(0.035, p.approach_tolerance_m);
+  ASSERT_LT(0.035, p.approach_fallback_tolerance_m);
+  ASSERT_LT(0.01, p.approach_tolerance_m);
+  for (const double off_m : {0.035, 0.01}) {
+    Harness h(p);
+    h.step();
+    h.pad_ahead();
+    for (int i = 0; i < 7; ++i) {
+      h.in.sightings.push_back(h.front_sighting());
+      h.step();
+    }
+    h.step(20);
+    ASSERT_EQ(h.mission.state(), MissionState::kApproach);
+    h.in.estimate.p_world_m = {1.257 - off_m, 0.0, 1.0};
+    int cycles = 0;
+    while (h.mission.state() == MissionState::kApproach && cycles < 400) {
+      h.step();
+      ++cycles;
+    }
+    ASSERT_EQ(h.mission.state(), MissionState::kSwitchToBottom) << off_m;
+    const double s = cycles * 0.03;
+    if (off_m > p.approach_tolerance_m) {
+      EXPECT_NEAR(s, p.approach_fallback_s, 0.07);
+    } else {
+      EXPECT_NEAR(s, 0.2, 0.07);
+    }
+  }
+}
+
 // Drives the mission from the approach to the ground.
 TEST(Mission, ApproachSwitchCentreDescendLand) {
   Harness h;

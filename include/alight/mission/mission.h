@@ -122,8 +122,17 @@ struct MissionParams {
   double map_init_sway_m = 0.0;
   double map_init_speed_mps = 0.2;
   double map_init_timeout_s = 10.0;
-  double approach_tolerance_m = 0.05;
+  /// The approach ends when the estimate holds the target within approach_tolerance_m for
+  /// 0.2 s (and the speed and altitude tolerances), or, if the hover noise never lets it, once it
+  /// has been within approach_fallback_tolerance_m for approach_fallback_s. The end is where the
+  /// bottom camera takes over: with 0.05 m alone the approach stopped wherever the drone first
+  /// came within 5 cm, and its true error at the end was mostly that tolerance (`alight eval
+  /// land --runs 12 --envelope wide --seed 1001`: 4.8 cm with SLAM, 4.6 cm without; with
+  /// 0.02 m: 3.4 / 4.8 cm, the navigation error 3.1 / 4.4 cm, time to land 19.0 -> 22.1 s).
+  double approach_tolerance_m = 0.02;
   double approach_speed_tolerance_mps = 0.15;
+  double approach_fallback_tolerance_m = 0.05;
+  double approach_fallback_s = 3.0;
   double camera_switch_timeout_s = 2.5;
   double acquire_timeout_s = 1.5;
   double center_tolerance_m = 0.04;   ///< bottom camera to pad centre, horizontal
@@ -199,6 +208,7 @@ class Mission {
   TimeNs last_bottom_sighting_ns_ = -1;
   TimeNs condition_since_ns_ = -1;
   TimeNs approach_end_ns_ = -1;
+  TimeNs approach_near_since_ns_ = -1;  ///< first time within approach_fallback_tolerance_m
   int recover_leg_ = 0;
   Eigen::Vector3d recover_center_ = Eigen::Vector3d::Zero();
   double smoothed_error_m_ = 1.0;    ///< low-passed bottom_camera_error
