@@ -35,6 +35,9 @@ std::string MissionParams::validate() const {
   if (!(approach_altitude_m > 0.3 && approach_altitude_m < 3.0)) return "approach altitude must be in (0.3, 3) m";
   if (confirm_sightings < 1) return "confirm_sightings must be at least 1";
   if (!(center_tolerance_m > 0 && land_tolerance_m > 0)) return "tolerances must be positive";
+  if (!(approach_tolerance_m > 0 && approach_fallback_tolerance_m >= approach_tolerance_m))
+    return "approach tolerances must be positive, the fallback's at least the tolerance";
+  if (!(approach_fallback_s > 0)) return "approach_fallback_s must be positive";
   if (!(recover_altitude_m >= approach_altitude_m)) return "recover altitude must not be below the approach altitude";
   if (recover_search_rings < 1 || recover_search_rings > 4) return "recover_search_rings must be in [1, 4]";
   if (!(scan_forward_m >= 0 && scan_forward_m <= 5.0)) return "scan_forward_m must be in [0, 5] m";

@@ -241,6 +241,16 @@ TEST(Mission, ApproachEndsWithinTheToleranceOrAfterSettlingNearIt) {
   }
 }
 
+TEST(MissionParams, RejectsAFallbackToleranceBelowTheApproachTolerance) {
+  MissionParams p;
+  EXPECT_EQ(p.validate(), "");
+  p.approach_fallback_tolerance_m = 0.5 * p.approach_tolerance_m;
+  EXPECT_NE(p.validate(), "");
+  p = MissionParams{};
+  p.approach_fallback_s = 0;
+  EXPECT_NE(p.validate(), "");
+}
+
 // Drives the mission from the approach to the ground.
 TEST(Mission, ApproachSwitchCentreDescendLand) {
   Harness h;
