@@ -369,7 +369,7 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       const bool at_altitude = std::abs(e.p_world_m.z() - params_.approach_altitude_m) < 0.1;
       if (approach_near_since_ns_ < 0 && err < params_.approach_fallback_tolerance_m && at_altitude)
         approach_near_since_ns_ = t;
-      const bool near_long = approach_near_since_ns_ >= 0 &&
+      const bool near_long = approach_near_since_ns_ >= 0 && at_altitude &&
                              err < params_.approach_fallback_tolerance_m &&
                              ns_to_s(t - approach_near_since_ns_) >= params_.approach_fallback_s;
       if (!pad_trusted) {

@@ -123,12 +123,13 @@ struct MissionParams {
   double map_init_speed_mps = 0.2;
   double map_init_timeout_s = 10.0;
   /// The approach ends when the estimate holds the target within approach_tolerance_m for
-  /// 0.2 s (and the speed and altitude tolerances), or, if the hover noise never lets it, once it
-  /// has been within approach_fallback_tolerance_m for approach_fallback_s. The end is where the
-  /// bottom camera takes over: with 0.05 m alone the approach stopped wherever the drone first
-  /// came within 5 cm, and its true error at the end was mostly that tolerance (`alight eval
-  /// land --runs 12 --envelope wide --seed 1001`: 4.8 cm with SLAM, 4.6 cm without; with
-  /// 0.02 m: 3.4 / 4.8 cm, the navigation error 3.1 / 4.4 cm, time to land 19.0 -> 22.1 s).
+  /// 0.2 s (and the speed and altitude tolerances), or, if the hover noise never lets it, when it
+  /// is within approach_fallback_tolerance_m (at altitude) approach_fallback_s or more after it
+  /// first came that close. The end is where the bottom camera takes over: with 0.05 m alone the
+  /// approach stopped wherever the drone first came within 5 cm, and its true error at the end
+  /// was mostly that tolerance (`alight eval land --runs 12 --envelope wide --seed 1001`: 4.8 cm
+  /// with SLAM, 4.6 cm without; now 3.5 / 4.4 cm, the navigation error 3.2 / 3.8 cm, time to
+  /// land 19.0 -> 21.5 s; 0.02 m without the fallback: 3.4 / 4.8 cm, 22.1 s).
   double approach_tolerance_m = 0.02;
   double approach_speed_tolerance_mps = 0.15;
   double approach_fallback_tolerance_m = 0.05;
