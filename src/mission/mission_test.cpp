@@ -38,6 +38,16 @@ struct Harness {
     in.estimate.pad_cov = Eigen::Matrix3d::Identity() * 0.02 * 0.02;
     in.estimate.pad_rel_cov = in.estimate.pad_cov;
   }
+  /// From the start to the turn toward that pad: a hover step, then enough consistent
+  /// forward sightings to confirm it.
+  void confirm_pad_ahead() {
+    step();
+    pad_ahead();
+    for (int i = 0; i < 7; ++i) {
+      in.sightings.push_back(front_sighting());
+      step();
+    }
+  }
   PadSighting front_sighting(const Eigen::Vector3d& p_cam = {0.0, 0.36, 1.0}) const {
     return {t, CameraId::kFront, p_cam, 0.9, 1.2};
   }
@@ -175,12 +185,7 @@ TEST(Mission, SwaysSidewaysForTheSlamMapBeforeTheApproach) {
     Harness h(params);
     h.follow_altitude = true;  // a perfect drone: the estimate follows the set-point
     h.in.slam_map_needed = needed;
-    h.step();
-    h.pad_ahead();
-    for (int i = 0; i < 7; ++i) {
-      h.in.sightings.push_back(h.front_sighting());
-      h.step();
-    }
+    h.confirm_pad_ahead();
     ASSERT_EQ(h.mission.state(), MissionState::kTurnToPad);
     h.step(20);
     if (!needed) {
@@ -217,12 +222,7 @@ TEST(Mission, ApproachEndsWithinTheToleranceOrAfterSettlingNearIt) {
   ASSERT_LT(0.01, p.approach_tolerance_m);
   for (const double off_m : {0.035, 0.01}) {
     Harness h(p);
-    h.step();
-    h.pad_ahead();
-    for (int i = 0; i < 7; ++i) {
-      h.in.sightings.push_back(h.front_sighting());
-      h.step();
-    }
+    h.confirm_pad_ahead();
     h.step(20);
     ASSERT_EQ(h.mission.state(), MissionState::kApproach);
     h.in.estimate.p_world_m = {1.257 - off_m, 0.0, 1.0};
@@ -304,12 +304,7 @@ TEST(Mission, ApproachSwitchCentreDescendLand) {
 
 TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
   Harness h;
-  h.step();
-  h.pad_ahead();
-  for (int i = 0; i < 7; ++i) {
-    h.in.sightings.push_back(h.front_sighting());
-    h.step();
-  }
+  h.confirm_pad_ahead();
   h.step(20);
   h.in.estimate.p_world_m = {1.257, 0.0, 1.0};
   h.step(10);
