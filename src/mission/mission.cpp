@@ -367,11 +367,10 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       setpoint_ = over_pad(e, params_.approach_altitude_m);
       const double err = (setpoint_.p_world_m - e.p_world_m).head<2>().norm();
       const bool at_altitude = std::abs(e.p_world_m.z() - params_.approach_altitude_m) < 0.1;
-      if (approach_near_since_ns_ < 0 && err < params_.approach_fallback_tolerance_m && at_altitude)
-        approach_near_since_ns_ = t;
-      const bool near_long = approach_near_since_ns_ >= 0 && at_altitude &&
-                             err < params_.approach_fallback_tolerance_m &&
-                             ns_to_s(t - approach_near_since_ns_) >= params_.approach_fallback_s;
+      const bool near = err < params_.approach_fallback_tolerance_m && at_altitude;
+      if (near && approach_near_since_ns_ < 0) approach_near_since_ns_ = t;
+      const bool near_long =
+          near && ns_to_s(t - approach_near_since_ns_) >= params_.approach_fallback_s;
       if (!pad_trusted) {
         abort(t, "the pad's estimated position is not trustworthy");
       } else if (held(err < params_.approach_tolerance_m &&
