@@ -296,7 +296,16 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
         for (const auto& p : best) spread = std::max(spread, (p - mean).norm());
         // ... and they must be most of the recent ones (two pads seen in turn are not one pad).
         const bool majority = 10 * best.size() >= 7 * confirm_points_.size();
-        if (static_cast<int>(best.size()) >= params_.confirm_sightings && majority && pad_trusted) {
+        const bool agree = static_cast<int>(best.size()) >= params_.confirm_sightings && majority;
+        // The filter's pad may come from other sightings than these: a false detection during the
+        // scan initialised it elsewhere, and the gate has rejected the true pad ever since (seen at
+        // 4 m in the hall). The agreeing sightings start it again; the turn waits until it is
+        // trusted.
+        const bool filter_elsewhere =
+            e.pad_known && (e.pad_world_m - mean).norm() > spread_limit(mean);
+        if (agree && filter_elsewhere)
+          out.reset_pad_landmark = true;
+        else if (agree && pad_trusted) {
           const Eigen::Vector3d rel = e.pad_rel_world();
           setpoint_.yaw_rad = std::atan2(rel.y(), rel.x());
           go(MissionState::kTurnToPad, t,

@@ -51,6 +51,13 @@ struct Harness {
   PadSighting front_sighting(const Eigen::Vector3d& p_cam = {0.0, 0.36, 1.0}) const {
     return {t, CameraId::kFront, p_cam, 0.9, 1.2};
   }
+  /// A forward sighting of a pad at p_world (the estimator's world frame) from the estimated pose.
+  PadSighting front_sighting_of(const Eigen::Vector3d& p_world) const {
+    const CameraMount front = ardrone_mount(CameraId::kFront, MissionParams{}.mount);
+    const Eigen::Matrix3d R_wb = rotation_from_rpy(in.estimate.attitude_rad);
+    return front_sighting(front.T_body_cam.inverse() *
+                          (R_wb.transpose() * (p_world - in.estimate.p_world_m)));
+  }
   PadSighting bottom_sighting() const { return {t, CameraId::kBottom, {0, 0, 0.86}, 0.9, 0}; }
 };
 
@@ -74,17 +81,42 @@ TEST(Mission, ConfirmsThePadAfterConsistentSightingsAndTurnsToIt) {
   ASSERT_EQ(h.mission.state(), MissionState::kSettle);
   h.pad_ahead();
   h.in.estimate.pad_world_m = {1.0, 0.6, 0.14};  // 31 deg to the left
-  h.in.sightings.push_back(h.front_sighting());
+  h.in.sightings.push_back(h.front_sighting_of(h.in.estimate.pad_world_m));
   h.step();
   ASSERT_EQ(h.mission.state(), MissionState::kConfirmFront);
   for (int i = 0; i < 6 && h.mission.state() == MissionState::kConfirmFront; ++i) {
-    h.in.sightings.push_back(h.front_sighting());
-    h.step();
+    h.in.sightings.push_back(h.front_sighting_of(h.in.estimate.pad_world_m));
+    EXPECT_FALSE(h.step().reset_pad_landmark);
   }
   ASSERT_EQ(h.mission.state(), MissionState::kTurnToPad);
   const MissionOutput out = h.step();
   EXPECT_LT(out.command.yaw, 0);  // turn left (counter-clockwise): negative yaw command
   EXPECT_NEAR(h.mission.setpoint().yaw_rad, std::atan2(0.6, 1.0), 1e-9);
+}
+
+TEST(Mission, RestartsTheFiltersPadWhenTheAgreeingSightingsAreElsewhere) {
+  // A false detection during the scan put the estimator's pad 3 m off; the true pad's sightings
+  // agree with each other, not with it. The mission restarts the landmark instead of waiting for
+  // a trust the gated filter never reaches, and turns once the filter has the pad.
+  Harness h;
+  h.step();
+  h.pad_ahead();
+  const Eigen::Vector3d true_pad = h.in.estimate.pad_world_m;
+  h.in.estimate.pad_world_m = {4.0, -1.5, 0.14};
+  bool reset = false;
+  for (int i = 0; i < 12 && !reset; ++i) {
+    h.in.sightings.push_back(h.front_sighting_of(true_pad));
+    reset = h.step().reset_pad_landmark;
+    EXPECT_NE(h.mission.state(), MissionState::kTurnToPad);
+  }
+  ASSERT_TRUE(reset);
+  EXPECT_EQ(h.mission.state(), MissionState::kConfirmFront);
+  h.in.estimate.pad_world_m = true_pad;  // the filter restarted from the next sighting
+  for (int i = 0; i < 3 && h.mission.state() == MissionState::kConfirmFront; ++i) {
+    h.in.sightings.push_back(h.front_sighting_of(true_pad));
+    EXPECT_FALSE(h.step().reset_pad_landmark);
+  }
+  EXPECT_EQ(h.mission.state(), MissionState::kTurnToPad);
 }
 
 TEST(Mission, InconsistentSightingsAbortWithoutSearch) {
