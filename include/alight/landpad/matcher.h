@@ -85,15 +85,16 @@ struct LandpadMatchParams {
   /// 87.8 / 91.5 / 87.6 / 91.2 / 89.6 / 87.2 % without, 91.0 / 92.9 / 90.5 / 93.8 / 90.7 / 92.2 /
   /// 90.2 / 90.4 % with; frames with a false detection the same on every seed (0-2); without the
   /// blob margin one more on seed 5 and one on seed 7; `bench detect` match +0.02-0.05 ms.
-  /// 0 disables. Session 22, blur_min_ncc 0.80 instead of 0.85 (not kept): 5-8 px recall pooled
-  /// over seeds 1-24 91.2 -> 92.1 % (seeds under 90 %: 8 -> 4 of 24), frames with a false
-  /// detection 8 -> 16 of 36000 (letter rings blurred 5 m away; a wider blob margin, 0.15 or 0.2,
-  /// did not remove them and cost the gains); but `alight eval land --envelope far --runs 10
-  /// --seed 1` went from 100 % to 90 % on the pad, with and without SLAM: seed 7 aborts on
-  /// inconsistent forward sightings (also at 0.82).
+  /// 0 disables. blur_min_ncc 0.80 instead of 0.85 (session 23): 5-8 px recall pooled over
+  /// seeds 1-24 91.2 -> 92.1 % (seeds under 90 %: 8 -> 4 of 24), frames with a false detection
+  /// 8 -> 16 of 36000 (letter rings blurred 4-5 m away; a wider blob margin, 0.15 or 0.2, did not
+  /// remove them and cost the gains). 0.75: 92.9 % (3 seeds under), but 61 false frames. At 0.80
+  /// far seed 7 used to abort: a false sighting during the scan had placed the filter's pad 3.5 m
+  /// off, fixed in the mission's confirmation (it restarts the landmark); `alight eval land
+  /// --envelope far --runs 10 --seed 1` / `--seed 11` land 100 % at both thresholds.
   double blur_check_below_b_px = 10.0;
   double blur_check_min_binary = 0.2;
-  double blur_min_ncc = 0.85;
+  double blur_min_ncc = 0.80;
   double blur_min_margin_over_blob = 0.1;
   std::array<double, 4> blur_sigmas_px = {0.6, 1.1, 1.7, 2.4};  ///< rectified pixels
   /// Error message if inconsistent, empty if valid.
