@@ -57,6 +57,8 @@ int run_eval_emulator(const EvalEmulatorArgs& a) {
   if (auto e = p.validate(); !e.empty()) return fail(e);
   auto world = load_sim_world(a.scene.empty() ? default_scene(*env) : a.scene, true);
   if (!world) return fail(world.error());
+  if (auto e = envelope_fits_scene(*env, *world->scene); !e.empty())
+    return fail(world->scene_path + ": " + e);
   const SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
 
   // The progress line (stderr): the emulator flight under way and how far the in-process ones are.

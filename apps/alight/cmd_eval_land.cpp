@@ -39,6 +39,8 @@ int run_eval_land(const EvalLandArgs& a) {
   if (a.runs < 1) return fail("--runs must be at least 1");
   auto world = load_sim_world(a.scene.empty() ? default_scene(*env) : a.scene, true);
   if (!world) return fail(world.error());
+  if (auto e = envelope_fits_scene(*env, *world->scene); !e.empty())
+    return fail(world->scene_path + ": " + e);
   SimLandingConfig base = paper_setup(world->scene, world->front, world->bottom, a.seed);
   base.runner.use_slam = !a.no_slam;
   base.sim.sensors.camera_misalignment_std_deg = a.camera_misalignment_deg;

@@ -121,6 +121,9 @@ int run_land(const LandArgs& a) {
   }
   auto world = load_sim_world(!a.scene.empty() ? a.scene : envelope ? default_scene(*envelope) : "room", true);
   if (!world) return fail(world.error());
+  if (envelope)
+    if (auto e = envelope_fits_scene(*envelope, *world->scene); !e.empty())
+      return fail(world->scene_path + ": " + e);
   const std::string& scene_path = world->scene_path;
   const auto& shared_scene = world->scene;
   SimLandingConfig cfg = paper_setup(shared_scene, world->front, world->bottom, a.seed);

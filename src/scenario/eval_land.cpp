@@ -31,37 +31,74 @@ const char* to_string(Envelope e) {
 
 const char* default_scene(Envelope e) { return e == Envelope::kFar ? "hall" : "room"; }
 
+EnvelopeRanges envelope_ranges(Envelope e) {
+  switch (e) {
+    case Envelope::kPaper:
+      return {1.1, 1.3, 5.0, 0.45, 0.55};
+    case Envelope::kWide:
+      return {0.8, 3.0, 25.0, 0.4, 1.2};
+    case Envelope::kFar:
+      return {3.0, 5.0, 15.0, 0.4, 1.2};
+  }
+  return {1.1, 1.3, 5.0, 0.45, 0.55};
+}
+
+std::string envelope_fits_scene(Envelope e, const render::Scene& scene) {
+  if (!scene.pad) return "the scene has no landpad";
+  const Eigen::Vector3d pad = scene.pad->T_world_pad.translation();
+  const Eigen::Vector3d lo = scene.room.min_m, hi = scene.room.max_m;
+  const double m = kStartWallMarginM;
+  // The farthest point of the allowed rectangle from the pad is one of its corners.
+  const double dx = std::max(std::abs(pad.x() - (lo.x() + m)), std::abs(pad.x() - (hi.x() - m)));
+  const double dy = std::max(std::abs(pad.y() - (lo.y() + m)), std::abs(pad.y() - (hi.y() - m)));
+  const double farthest = std::hypot(dx, dy);
+  const EnvelopeRanges er = envelope_ranges(e);
+  const bool pad_inside =
+      pad.x() > lo.x() + m && pad.x() < hi.x() - m && pad.y() > lo.y() + m && pad.y() < hi.y() - m;
+  if (pad_inside && farthest >= er.distance_max_m) return {};
+  return fmt::format(
+      "the {} envelope starts up to {:.1f} m from the pad, but this scene's room ({:.1f} x {:.1f} "
+      "m) has no "
+      "start farther than {:.2f} m from it at {:.1f} m from the walls (the far envelope flies in "
+      "the hall scene)",
+      to_string(e), er.distance_max_m, hi.x() - lo.x(), hi.y() - lo.y(),
+      pad_inside ? farthest : 0.0, m);
+}
+
 SimLandingConfig eval_run_config(const SimLandingConfig& base, Envelope envelope, std::uint64_t seed,
                                  bool start_on_ground, EvalRun* d) {
   SimLandingConfig c = base;
   std::mt19937_64 rng(seed * 0x9E3779B97F4A7C15ull + 17);
   auto uni = [&rng](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
   const Eigen::Vector3d pad = c.scene->pad->T_world_pad.translation();
-  double distance, bearing_deg, altitude, approach_dir;
-  if (envelope == Envelope::kPaper) {
-    distance = uni(1.1, 1.3);
-    bearing_deg = uni(-5.0, 5.0);
-    altitude = uni(0.45, 0.55);
-    approach_dir = uni(-kPi, kPi);
-  } else if (envelope == Envelope::kWide) {
-    distance = uni(0.8, 3.0);
-    bearing_deg = uni(-25.0, 25.0);
-    altitude = uni(0.4, 1.2);
-    approach_dir = uni(-kPi, kPi);
-  } else {
-    distance = uni(3.0, 5.0);
-    bearing_deg = uni(-15.0, 15.0);
-    altitude = uni(0.4, 1.2);
-    approach_dir = uni(-kPi, kPi);
-  }
-  // Keep the start inside the room with a margin.
+  const EnvelopeRanges er = envelope_ranges(envelope);
+  const double distance = uni(er.distance_min_m, er.distance_max_m);
+  const double bearing_deg = uni(-er.bearing_max_deg, er.bearing_max_deg);
+  const double altitude = uni(er.altitude_min_m, er.altitude_max_m);
+  double approach_dir = uni(-kPi, kPi);
+  // Keep the start inside the room with a margin: a new direction while it is not; after 50, the
+  // direction of the inner rectangle's corner farthest from the pad (inside whenever the corner
+  // is at least `distance` away, which envelope_fits_scene checks for the envelope's farthest).
   const Eigen::Vector3d lo = c.scene->room.min_m, hi = c.scene->room.max_m;
-  Eigen::Vector2d start;
-  for (int tries = 0; tries < 50; ++tries) {
-    start = pad.head<2>() - distance * Eigen::Vector2d(std::cos(approach_dir), std::sin(approach_dir));
-    if (start.x() > lo.x() + 0.6 && start.x() < hi.x() - 0.6 && start.y() > lo.y() + 0.6 && start.y() < hi.y() - 0.6)
-      break;
+  const double m = kStartWallMarginM;
+  auto inside = [&](const Eigen::Vector2d& q) {
+    return q.x() > lo.x() + m && q.x() < hi.x() - m && q.y() > lo.y() + m && q.y() < hi.y() - m;
+  };
+  auto start_at = [&](double dir) {
+    return Eigen::Vector2d(pad.head<2>() -
+                           distance * Eigen::Vector2d(std::cos(dir), std::sin(dir)));
+  };
+  Eigen::Vector2d start = start_at(approach_dir);
+  for (int tries = 1; tries < 50 && !inside(start); ++tries) {
     approach_dir = uni(-kPi, kPi);
+    start = start_at(approach_dir);
+  }
+  if (!inside(start)) {
+    const Eigen::Vector2d corner(pad.x() < 0.5 * (lo.x() + hi.x()) ? hi.x() - m : lo.x() + m,
+                                 pad.y() < 0.5 * (lo.y() + hi.y()) ? hi.y() - m : lo.y() + m);
+    const Eigen::Vector2d away = corner - pad.head<2>();
+    approach_dir = std::atan2(-away.y(), -away.x());  // the start lies opposite the approach
+    start = start_at(approach_dir);
   }
   c.sim.seed = seed;
   c.sim.start = TrueDroneState{};

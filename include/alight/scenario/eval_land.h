@@ -82,6 +82,20 @@ struct EvalLandSummary {
   std::vector<EvalRun> per_run;  ///< in seed order
 };
 
+/// The start of an envelope's flights: distance from the pad (m), bearing of the pad off the nose
+/// (+- deg), altitude (m). eval_run_config draws each uniformly.
+struct EnvelopeRanges {
+  double distance_min_m, distance_max_m, bearing_max_deg, altitude_min_m, altitude_max_m;
+};
+EnvelopeRanges envelope_ranges(Envelope e);
+
+/// A start stays this far from the room's walls (m).
+inline constexpr double kStartWallMarginM = 0.6;
+
+/// Empty if the envelope's farthest start fits in the scene's room (kStartWallMarginM from the
+/// walls, in some direction from the pad), else a one-line reason (e.g. `far` in a 6 m room).
+std::string envelope_fits_scene(Envelope e, const render::Scene& scene);
+
 /// The randomised configuration of run `seed` in an envelope.
 SimLandingConfig eval_run_config(const SimLandingConfig& base, Envelope envelope, std::uint64_t seed,
                                  bool start_on_ground, EvalRun* description);
