@@ -70,6 +70,10 @@ std::string LandpadMatchParams::validate() const {
     return "inner_radius_r must lie between the H's extent and the ring";
   if (histogram_bins < 2 || histogram_bins > 180) return "histogram_bins must be in [2, 180]";
   if (!(min_score >= -1.0 && min_score <= 1.0)) return "min_score must be in [-1, 1]";
+  if (!(large_min_score >= -1.0 && large_min_score <= 1.0))
+    return "large_min_score must be in [-1, 1]";
+  if (!(large_from_b_px >= 0.0 && large_full_b_px > large_from_b_px))
+    return "large_full_b_px must exceed large_from_b_px >= 0";
   if (!(min_contrast >= 0.0)) return "min_contrast must be non-negative";
   if (!(antialias_above_px > 0.0)) return "antialias_above_px must be positive";
   if (!(refine_range_deg >= 0.0 && refine_range_deg <= 45.0))
@@ -295,6 +299,7 @@ SolutionMatch LandpadMatcher::match_solution(const PadImage& image, const Eigen:
     const double d = std::abs(J.determinant());
     b_px = std::sqrt(std::max(0.0, e - std::sqrt(std::max(0.0, e * e - d * d))));
   }
+  out.b_px = b_px;
   // The square grows by the blur a small pad may carry, in units of r (at most 0.45 r: some white
   // of the interior is always within it).
   const double half_r =
@@ -693,7 +698,9 @@ LandpadMatch LandpadMatcher::match(const PadImage& image, const Eigen::Matrix3d&
     }
     if (s.evaluated && s.score < give_up_below) break;
   }
-  m.is_landpad = m.best_solution >= 0 && m.score >= params_.min_score;
+  m.is_landpad =
+      m.best_solution >= 0 &&
+      m.score >= params_.min_score_at(m.per_solution[static_cast<size_t>(m.best_solution)].b_px);
   return m;
 }
 

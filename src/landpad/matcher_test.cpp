@@ -391,6 +391,47 @@ TEST(Matcher, RejectsDistractors) {
   }
 }
 
+TEST(Matcher, LargeCandidatesMustCorrelateBetter) {
+  // GIVEN close views (b >= 40 px, as the bottom camera sees a marker from 1 m) of a ring with
+  // an "E" (the scene's glyph: a bar and three arms), which Otsu's binary NCC scores above the
+  // paper's 0.6 in some of them, and of the pad
+  auto design_e = [](double x, double y) {
+    return test::ring(x, y) || test::stroke(x, y, -0.3, 0.45, -0.3, -0.45, 0.18) ||
+           test::stroke(x, y, -0.3, 0.45, 0.35, 0.45, 0.18) ||
+           test::stroke(x, y, -0.3, 0.0, 0.25, 0.0, 0.18) ||
+           test::stroke(x, y, -0.3, -0.45, 0.35, -0.45, 0.18);
+  };
+  const LandpadMatcher matcher;
+  EXPECT_DOUBLE_EQ(matcher.params().min_score_at(10.0), matcher.params().min_score);
+  EXPECT_DOUBLE_EQ(matcher.params().min_score_at(100.0), matcher.params().large_min_score);
+  std::mt19937 rng(606);
+  int views = 0, e_above_paper = 0, e_accepted = 0, pad_accepted = 0;
+  double e_best = -1.0, pad_worst = 2.0;
+  while (views < 30) {
+    const auto v = test::random_bottom_view(rng, kR);
+    const Eigen::Matrix3d C =
+        project_circle(test::rect_K(CameraId::kBottom), v.R_cam_pad, v.p_pad_in_cam, kR);
+    if (ellipse_from_conic(C)->b < 40.0) continue;
+    ++views;
+    test::RenderOptions ro;
+    ro.noise_sigma = 3.0;
+    ro.seed = static_cast<unsigned>(views);
+    const auto e = match_view(matcher, v, design_e, ro);
+    e_above_paper += e.match.score >= matcher.params().min_score;
+    e_accepted += e.match.is_landpad;
+    e_best = std::max(e_best, e.match.score);
+    const auto pad = match_view(matcher, v, test::design_landpad, ro);
+    pad_accepted += pad.match.is_landpad;
+    pad_worst = std::min(pad_worst, pad.match.score);
+  }
+  std::printf("close views: E best %.3f (%d of %d above 0.6), pad worst %.3f\n", e_best,
+              e_above_paper, views, pad_worst);
+  // THEN the E passes the paper's threshold but not the large candidates' one; the pad passes it
+  EXPECT_GE(e_above_paper, 1);
+  EXPECT_EQ(e_accepted, 0);
+  EXPECT_EQ(pad_accepted, views);
+}
+
 TEST(Matcher, EvaluatesInTheGivenOrderAndGivesUpAfterAHopelessSolution) {
   // GIVEN forward views (b >= 10 px) of the pad and of a textured disc without an H
   const LandpadMatcher matcher;

@@ -34,6 +34,22 @@ struct LandpadMatchParams {
   double inner_radius_r = 0.78;
   int histogram_bins = 18;  ///< paper: 18 bins of 10 deg over [0, 180)
   double min_score = 0.6;   ///< NCC threshold for "is the landpad", in [-1, 1]
+  /// Large candidates must correlate better (not in the paper): from b (px per r, about the minor
+  /// semi-axis) large_from_b_px the threshold rises linearly from min_score to large_min_score at
+  /// large_full_b_px and stays there. A sharp, large view of another letter in the ring can pass
+  /// 0.6 (an "E" seen by the bottom camera from 1 m: 0.61-0.63, and the mission landed on it),
+  /// while the true pad at b >= 20 px scores 0.87-0.98 (`alight eval detect --n 1500` seeds 1-3
+  /// and --lighting seeds 1 and 3: lowest 0.898 at 20-30 px, 0.957 beyond 30 px).
+  double large_min_score = 0.75;
+  double large_from_b_px = 20.0;
+  double large_full_b_px = 30.0;
+  /// The threshold for a candidate of pad scale b_px (min_score, rising as above).
+  double min_score_at(double b_px) const {
+    if (!(b_px > large_from_b_px) || !(large_min_score > min_score)) return min_score;
+    const double w =
+        std::min(1.0, (b_px - large_from_b_px) / std::max(1e-9, large_full_b_px - large_from_b_px));
+    return min_score + w * (large_min_score - min_score);
+  }
   /// Minimum difference between the two Otsu class means over the disc, grey levels: a
   /// uniform candidate (a disc, a blank region) has no black-and-white structure.
   double min_contrast = 20.0;
@@ -115,11 +131,12 @@ struct SolutionMatch {
   double score = -1.0;     ///< NCC in [-1, 1]
   double yaw_deg = 0.0;    ///< core/pad_yaw.h, (-90, 90]
   double alpha_deg = 0.0;  ///< dominant line angle in the solution's canonical patch, [0, 180)
+  double b_px = 0.0;       ///< the pad's smaller image scale at its centre, px per r
   Eigen::Matrix3d R_cam_pad = Eigen::Matrix3d::Identity();
 };
 
 struct LandpadMatch {
-  bool is_landpad = false;  ///< score >= min_score
+  bool is_landpad = false;  ///< score >= min_score_at(the best solution's b_px)
   double score = -1.0;      ///< best NCC over the solutions and the two hypotheses
   double yaw_deg = 0.0;     ///< yaw of the best solution, core/pad_yaw.h
   int best_solution = -1;   ///< index into the solutions passed to match(), -1 if none
