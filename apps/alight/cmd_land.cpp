@@ -248,7 +248,8 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
                   "simulator: each camera mounted off its nominal mount by this much (std per axis, drawn per "
                   "seed; the estimator assumes the nominal mount)")
       ->capture_default_str();
-  cmd->add_flag("--search", a->search, "turn in place when the pad is not in view at the start");
+  cmd->add_flag("--search", a->search,
+                "turn in place (high, then low) when the pad is not in view at the start");
   cmd->add_option(
       "--record", a->record,
       "record the flight into this folder for `alight slam --recording`: the simulator's navdata, "

@@ -116,6 +116,7 @@ void Mission::start_approach(const EkfEstimate& e, TimeNs t) {
   const Setpoint target = over_pad(e, params_.approach_altitude_m);
   setpoint_ = target;
   approach_near_since_ns_ = -1;
+  bottom_saw_pad_ = false;
   go(MissionState::kApproach, t,
      fmt::format("facing the pad; flying {:.2f} m to the target, climbing to {:.1f} m",
                  (target.p_world_m - e.p_world_m).head<2>().norm(), params_.approach_altitude_m));
@@ -132,12 +133,31 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
     setpoint_.yaw_rad = in.estimate.attitude_rad.yaw;
   }
   const EkfEstimate& e = in.estimate;
+  const Eigen::Matrix3d R_wb = rotation_from_rpy(e.attitude_rad);
+  const CameraMount front = ardrone_mount(CameraId::kFront, params_.mount);
+  // A forward sighting's place in the world (m).
+  auto world_of = [&](const PadSighting& s) -> Eigen::Vector3d {
+    return e.p_world_m + R_wb * (front.T_body_cam * s.p_pad_in_cam);
+  };
+  auto at_false_target = [&](const PadSighting& s) {
+    if (s.camera != CameraId::kFront || false_targets_.empty()) return false;
+    const Eigen::Vector3d w = world_of(s);
+    for (const auto& f : false_targets_)
+      if ((w - f).head<2>().norm() < params_.false_target_radius_m) return true;
+    return false;
+  };
   int front_sightings = 0, bottom_sightings = 0;
-  for (const auto& s : in.sightings) {
+  for (std::size_t i = 0; i < in.sightings.size(); ++i) {
+    const PadSighting& s = in.sightings[i];
+    if (at_false_target(s)) {
+      out.ignored_sightings.push_back(i);
+      continue;
+    }
     if (s.camera == CameraId::kFront) ++front_sightings;
     if (s.camera == CameraId::kBottom) {
       ++bottom_sightings;
       last_bottom_sighting_ns_ = t;
+      bottom_saw_pad_ = true;
     }
   }
   // Conditions that end any mission.
@@ -257,6 +277,12 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
     }
     case MissionState::kSearch: {
       setpoint_.yaw_rad = wrap_angle(e.attitude_rad.yaw - deg2rad(100.0) * params_.search_yaw_rate * 0.2);
+      // The forward camera's narrow vertical view: the first half of the search at the approach
+      // altitude (pads 2.2-4 m away), the second at the settle altitude (0.9-2.5 m); a turn takes
+      // about 15 s at the default rate.
+      setpoint_.p_world_m.z() = in_state_s(t) < 0.5 * params_.search_timeout_s
+                                    ? params_.approach_altitude_m
+                                    : params_.settle_altitude_m;
       if (front_sightings > 0) {
         setpoint_.yaw_rad = e.attitude_rad.yaw;
         confirm_points_.clear();
@@ -267,11 +293,9 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       break;
     }
     case MissionState::kConfirmFront: {
-      const Eigen::Matrix3d R_wb = rotation_from_rpy(e.attitude_rad);
-      const CameraMount front = ardrone_mount(CameraId::kFront, params_.mount);
       for (const auto& s : in.sightings) {
-        if (s.camera != CameraId::kFront) continue;
-        confirm_points_.push_back(e.p_world_m + R_wb * (front.T_body_cam * s.p_pad_in_cam));
+        if (s.camera != CameraId::kFront || at_false_target(s)) continue;
+        confirm_points_.push_back(world_of(s));
         confirmed_dt_m_ = s.travel_distance_m;
       }
       const std::size_t window = static_cast<std::size_t>(params_.confirm_sightings) + 4;
@@ -467,6 +491,18 @@ MissionOutput Mission::step(const MissionInputs& in, TimeNs t) {
       if (bottom_sightings > 0) {
         out.reset_pad_landmark = true;
         go(MissionState::kCenter, t, "pad found while searching");
+      } else if (leg >= 4 * params_.recover_search_rings && !bottom_saw_pad_ &&
+                 static_cast<int>(false_targets_.size()) < params_.false_target_retries) {
+        false_targets_.push_back(e.pad_world_m);
+        out.reset_pad_landmark = true;
+        out.select_camera = CameraId::kFront;
+        setpoint_.p_world_m = e.p_world_m;
+        confirm_points_.clear();
+        go(MissionState::kSearch, t,
+           fmt::format("no pad below the target: the forward camera saw something else; turning in "
+                       "place to look again, high then low (ignoring sightings within {:.1f} m of "
+                       "that place)",
+                       params_.false_target_radius_m));
       } else if (leg >= 4 * params_.recover_search_rings) {
         abort(t, "pad lost and not found again");
       } else {

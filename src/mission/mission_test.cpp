@@ -205,6 +205,11 @@ TEST(Mission, SearchTurnsInPlaceWhenThePadIsNotInView) {
   ASSERT_EQ(h.mission.state(), MissionState::kSearch);
   for (int i = 0; i < 20; ++i) out = h.step();
   EXPECT_GT(std::abs(out.command.yaw), 0.05);
+  // High first (pads 2.2-4 m away), then low (0.9-2.5 m): the forward camera's view is narrow.
+  EXPECT_NEAR(h.mission.setpoint().p_world_m.z(), p.approach_altitude_m, 1e-9);
+  h.step(static_cast<int>(0.5 * p.search_timeout_s / 0.03));
+  ASSERT_EQ(h.mission.state(), MissionState::kSearch);
+  EXPECT_NEAR(h.mission.setpoint().p_world_m.z(), p.settle_altitude_m, 1e-9);
 }
 
 // GIVEN a SLAM without a map WHEN the mission faces the pad THEN it sways sideways (to the left
@@ -334,8 +339,8 @@ TEST(Mission, ApproachSwitchCentreDescendLand) {
   for (const auto& tr : h.mission.transitions()) EXPECT_FALSE(tr.reason.empty());
 }
 
-TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
-  Harness h;
+// From the start to the target, 1 m above the pad, the bottom camera streaming.
+void arrive_over_the_target(Harness& h) {
   h.confirm_pad_ahead();
   h.step(20);
   h.in.estimate.p_world_m = {1.257, 0.0, 1.0};
@@ -344,6 +349,13 @@ TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
   h.in.last_frame_capture_ns = h.t;
   h.step(2);
   ASSERT_EQ(h.mission.state(), MissionState::kAcquireBottom);
+}
+
+TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
+  MissionParams p;
+  p.false_target_retries = 0;  // (the search for another pad: the next test)
+  Harness h(p);
+  arrive_over_the_target(h);
   h.step(60);  // nothing below
   ASSERT_EQ(h.mission.state(), MissionState::kRecoverClimb);
   EXPECT_GT(h.step().command.gaz, 0);  // climbing
@@ -363,6 +375,58 @@ TEST(Mission, RecoversByClimbingWhenThePadIsNotBelow) {
     farthest = std::max(farthest, (h.mission.setpoint().p_world_m.head<2>() - Eigen::Vector2d(1.257, 0.0)).norm());
   }
   EXPECT_GT(farthest, 1.9 * MissionParams{}.recover_search_radius_m);
+  EXPECT_EQ(h.mission.state(), MissionState::kAbort);
+  EXPECT_EQ(h.mission.abort_reason(), "pad lost and not found again");
+}
+
+// From the start to the end of the recovery's search without any bottom sighting.
+void fly_to_a_target_without_a_pad(Harness& h) {
+  arrive_over_the_target(h);
+  h.step(60);
+  ASSERT_EQ(h.mission.state(), MissionState::kRecoverClimb);
+  h.in.estimate.p_world_m.z() = 1.6;
+  h.step(40);
+  ASSERT_EQ(h.mission.state(), MissionState::kRecoverSearch);
+  for (int i = 0; i < 8 * 84 && h.mission.state() == MissionState::kRecoverSearch; ++i) h.step();
+}
+
+TEST(Mission, ATargetWithoutAPadBelowWasAFalseSightingAndTheSearchGoesOn) {
+  // GIVEN a confirmed "pad" that the bottom camera never saw, not even after climbing and
+  // searching around it (a ring with another letter, seen by the forward camera)
+  Harness h;
+  fly_to_a_target_without_a_pad(h);
+  // THEN the mission turns in place on the forward camera, first at the approach altitude
+  ASSERT_EQ(h.mission.state(), MissionState::kSearch);
+  EXPECT_FALSE(h.mission.aborted());
+  const MissionTransition& tr = h.mission.transitions().back();
+  EXPECT_NE(tr.reason.find("something else"), std::string::npos) << tr.reason;
+  h.step();
+  EXPECT_NEAR(h.mission.setpoint().p_world_m.z(), MissionParams{}.approach_altitude_m, 1e-9);
+  // ... forward sightings of that place are ignored, and not fused ...
+  h.in.estimate.p_world_m = {1.257, 0.0, 0.5};
+  h.in.streaming_camera = CameraId::kFront;
+  h.in.sightings.push_back(h.front_sighting_of({1.2 + 0.2, 0.1, 0.14}));
+  MissionOutput out = h.step();
+  ASSERT_EQ(out.ignored_sightings.size(), 1u);
+  EXPECT_EQ(h.mission.state(), MissionState::kSearch);
+  // ... and a sighting elsewhere starts a new confirmation
+  h.in.sightings.push_back(h.front_sighting_of({3.0, -1.0, 0.14}));
+  out = h.step();
+  EXPECT_TRUE(out.ignored_sightings.empty());
+  EXPECT_EQ(h.mission.state(), MissionState::kConfirmFront);
+}
+
+TEST(Mission, APadTheBottomCameraSawAndLostIsNoFalseTarget) {
+  Harness h;
+  arrive_over_the_target(h);
+  h.in.sightings.push_back(h.bottom_sighting());
+  h.step();
+  ASSERT_EQ(h.mission.state(), MissionState::kCenter);
+  h.step(100);  // lost
+  ASSERT_EQ(h.mission.state(), MissionState::kRecoverClimb);
+  h.in.estimate.p_world_m.z() = 1.6;
+  h.step(40);
+  for (int i = 0; i < 8 * 84 && h.mission.state() == MissionState::kRecoverSearch; ++i) h.step();
   EXPECT_EQ(h.mission.state(), MissionState::kAbort);
   EXPECT_EQ(h.mission.abort_reason(), "pad lost and not found again");
 }

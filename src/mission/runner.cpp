@@ -234,7 +234,11 @@ RunOutcome MissionRunner::run() {
     lap(prof.mission_ms);
 
     if (mo.reset_pad_landmark) ekf_.reset_pad();
-    for (const auto& s : sightings) {
+    for (std::size_t i = 0; i < sightings.size(); ++i) {
+      if (std::find(mo.ignored_sightings.begin(), mo.ignored_sightings.end(), i) !=
+          mo.ignored_sightings.end())
+        continue;
+      const PadSighting& s = sightings[i];
       CameraMount mount = ardrone_mount(s.camera, params_.mission.mount);
       if (s.camera == CameraId::kFront) {
         front_tilt_.add(s.normal_cam, rotation_from_rpy(attitude_at(s.t_capture_ns)), mount);

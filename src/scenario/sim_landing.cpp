@@ -62,9 +62,13 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
   const render::Scene& scene = *config.scene;
 
   SimLandingResult result;
+  // The approach's figures are those of the last approach (a false target makes a second one).
+  bool approach_just_ended = false;
   runner.on_transition = [&](const MissionTransition& tr) {
-    if (tr.from == MissionState::kApproach && tr.to == MissionState::kSwitchToBottom)
+    if (tr.from == MissionState::kApproach && tr.to == MissionState::kSwitchToBottom) {
       result.approach_error_m = bottom_camera_pad_error(sim, scene);
+      approach_just_ended = true;
+    }
     if (observer.on_transition) observer.on_transition(tr);
   };
   // The navigation error of a cycle: the estimate and the truth at the same time. The estimator's
@@ -132,8 +136,9 @@ SimLandingResult fly_sim_landing(const SimLandingConfig& config, const SimLandin
       result.last_sighting_estimate_error_m = navigation_error(rec);
       last_sighting_p_world_m = sim.truth().p_world_m.head<2>();
     }
-    if (rec.state == MissionState::kSwitchToBottom && result.approach_estimate_error_m < 0) {
+    if (rec.state == MissionState::kSwitchToBottom && approach_just_ended) {
       // The first cycle after the approach ended.
+      approach_just_ended = false;
       result.approach_estimate_error_m = navigation_error(rec);
       scale_errors();  // the SLAM's track as the approach left it (the switch may have ended it)
       if (result.last_sighting_estimate_error_m >= 0)

@@ -84,6 +84,9 @@ struct MissionOutput {
   /// Re-initialise the estimator's pad landmark from the next sightings (the bottom camera is far
   /// more accurate than the forward camera's estimate, which may be off by the approach's drift).
   bool reset_pad_landmark = false;
+  /// Indices into MissionInputs::sightings the estimator must not fuse: forward sightings of a
+  /// place the bottom camera already found no pad at (MissionParams::false_target_retries).
+  std::vector<std::size_t> ignored_sightings;
   bool done = false;  ///< landed or aborted and on the ground
 };
 
@@ -142,6 +145,12 @@ struct MissionParams {
   double land_tolerance_m = 0.025;
   double land_hold_s = 0.6;
   double lost_timeout_s = 1.2;        ///< no bottom sighting for this long: recover
+  /// A target where the bottom camera never saw the pad, not even after the recovery's climb and
+  /// search, was something else seen by the forward camera (a ring with another letter): the
+  /// mission turns in place looking for the pad again at the settle altitude, ignoring forward
+  /// sightings within false_target_radius_m of such places, at most this many times (0: abort).
+  int false_target_retries = 2;
+  double false_target_radius_m = 0.5;
   double recover_altitude_m = 1.6;    ///< climb to widen the bottom camera's view
   double recover_search_radius_m = 0.35;
   double recover_search_leg_s = 2.5;
@@ -211,6 +220,8 @@ class Mission {
   TimeNs approach_end_ns_ = -1;
   TimeNs approach_near_since_ns_ = -1;  ///< first time within approach_fallback_tolerance_m
   int recover_leg_ = 0;
+  std::vector<Eigen::Vector3d> false_targets_;  ///< world, m: no pad below them (see above)
+  bool bottom_saw_pad_ = false;                 ///< since the approach started
   Eigen::Vector3d recover_center_ = Eigen::Vector3d::Zero();
   double smoothed_error_m_ = 1.0;    ///< low-passed bottom_camera_error
   double smoothed_speed_mps_ = 1.0;  ///< low-passed horizontal speed
