@@ -237,7 +237,9 @@ const CommandRegistrar kRegistrar{"10-land", [](CLI::App& app, std::function<int
   auto a = std::make_shared<LandArgs>();
   auto* cmd = app.add_subcommand("land", "Fly a whole approach and landing (built-in simulator by default)");
   cmd->add_option("--drone", a->drone, "sim, or ardrone://ADDRESS for a real AR.Drone 2.0")->capture_default_str();
-  cmd->add_option("--scene", a->scene, "scene YAML, or a shipped scene name (room, cluttered, hall; default room, hall for --envelope far)");
+  cmd->add_option("--scene", a->scene,
+                  "scene YAML, or a shipped scene name (room, cluttered, hall, hall_cluttered; "
+                  "default room, hall for --envelope far)");
   cmd->add_option("--seed", a->seed, "simulation seed")->capture_default_str();
   cmd->add_option("--start", a->start, "X,Y,YAW: start position (m, world) and heading (deg); default 1.2 m behind the pad");
   cmd->add_option("--altitude", a->altitude, "start hovering at this altitude (m) instead of on the ground");

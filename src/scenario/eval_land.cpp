@@ -57,10 +57,9 @@ std::string envelope_fits_scene(Envelope e, const render::Scene& scene) {
       pad.x() > lo.x() + m && pad.x() < hi.x() - m && pad.y() > lo.y() + m && pad.y() < hi.y() - m;
   if (pad_inside && farthest >= er.distance_max_m) return {};
   return fmt::format(
-      "the {} envelope starts up to {:.1f} m from the pad, but this scene's room ({:.1f} x {:.1f} "
-      "m) has no "
-      "start farther than {:.2f} m from it at {:.1f} m from the walls (the far envelope flies in "
-      "the hall scene)",
+      "the {} envelope starts up to {:.1f} m from the pad, but this scene's room "
+      "({:.1f} x {:.1f} m) has no start farther than {:.2f} m from it at {:.1f} m from the walls "
+      "(the far envelope flies in the hall scene)",
       to_string(e), er.distance_max_m, hi.x() - lo.x(), hi.y() - lo.y(),
       pad_inside ? farthest : 0.0, m);
 }
