@@ -22,6 +22,12 @@ constexpr double kR = 0.135;
 
 double yaw_error_deg(double a, double b) { return std::abs(wrap_yaw_mod180_deg(a - b)); }
 
+/// The minor semi-axis of the pad's outline in a view (rectified pixels).
+double minor_px(const test::PadView& v) {
+  return ellipse_from_conic(project_circle(test::rect_K(v.camera), v.R_cam_pad, v.p_pad_in_cam, kR))
+      ->b;
+}
+
 struct ViewResult {
   LandpadMatch match;
   double true_yaw_deg = 0.0;
@@ -68,9 +74,7 @@ TEST(Matcher, FineRefinementGateKeepsPadsAndRejectsDistractors) {
   int pads = 0, skipped_solutions = 0;
   while (pads < 40) {
     const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(CameraId::kFront), v.R_cam_pad, v.p_pad_in_cam, kR);
-    if (ellipse_from_conic(C)->b < 8.0) continue;
+    if (minor_px(v) < 8.0) continue;
     ++pads;
     test::RenderOptions ro;
     ro.noise_sigma = 3.0;
@@ -118,9 +122,7 @@ TEST(Matcher, ForwardCameraViewsScoreHighWithAccurateYaw) {
   int right_solution = 0, n = 0, oblique = 0;
   while (n < 150) {
     const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(CameraId::kFront), v.R_cam_pad, v.p_pad_in_cam, kR);
-    if (ellipse_from_conic(C)->b < 15.0) continue;
+    if (minor_px(v) < 15.0) continue;
     ++n;
     if (v.viewing_angle_deg > 70.0) ++oblique;
     test::RenderOptions ro;
@@ -152,9 +154,7 @@ TEST(Matcher, BottomCameraViews) {
   double min_score = 1.0;
   while (n < 80) {
     const auto v = test::random_bottom_view(rng, kR);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(CameraId::kBottom), v.R_cam_pad, v.p_pad_in_cam, kR);
-    if (ellipse_from_conic(C)->b < 15.0) continue;
+    if (minor_px(v) < 15.0) continue;
     ++n;
     const auto r = match_view(matcher, v, test::design_landpad);
     EXPECT_TRUE(r.match.is_landpad) << r.match.score;
@@ -213,9 +213,7 @@ TEST(Matcher, SmallPadsStillMatch) {
   std::vector<double> yaw_err;
   while (n < 100) {
     const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(CameraId::kFront), v.R_cam_pad, v.p_pad_in_cam, kR);
-    const double b = ellipse_from_conic(C)->b;
+    const double b = minor_px(v);
     if (b < 6.0 || b >= 15.0) continue;
     ++n;
     const auto r = match_view(matcher, v, test::design_landpad);
@@ -324,9 +322,7 @@ TEST(Matcher, BlurredSmallPadsAreVerifiedAgainstTheBlurredDesignAndBlurredLetter
   std::vector<std::pair<test::PadView, std::array<double, 2>>> views;  // view, blur length, angle
   while (views.size() < 40) {
     const auto v = test::random_forward_view(rng, kR, 78.0, 0.15);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(v.camera), v.R_cam_pad, v.p_pad_in_cam, kR);
-    const double b = ellipse_from_conic(C)->b;
+    const double b = minor_px(v);
     if (b < 5.0 || b >= 8.0) continue;
     views.push_back({v, {3.5 + 2.0 * U(rng), 180.0 * U(rng)}});
   }
@@ -371,9 +367,7 @@ TEST(Matcher, RejectsDistractors) {
     const bool bottom = views.size() % 4 == 3;
     const auto v =
         bottom ? test::random_bottom_view(rng, kR) : test::random_forward_view(rng, kR, 80.0, 0.15);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(v.camera), v.R_cam_pad, v.p_pad_in_cam, kR);
-    if (ellipse_from_conic(C)->b >= 8.0) views.push_back(v);
+    if (minor_px(v) >= 8.0) views.push_back(v);
   }
   for (const auto& d : designs) {
     double worst = -1.0;
@@ -395,12 +389,6 @@ TEST(Matcher, LargeCandidatesMustCorrelateBetter) {
   // GIVEN close views (b >= 40 px, as the bottom camera sees a marker from 1 m) of a ring with
   // an "E" (the scene's glyph: a bar and three arms), which Otsu's binary NCC scores above the
   // paper's 0.6 in some of them, and of the pad
-  auto design_e = [](double x, double y) {
-    return test::ring(x, y) || test::stroke(x, y, -0.3, 0.45, -0.3, -0.45, 0.18) ||
-           test::stroke(x, y, -0.3, 0.45, 0.35, 0.45, 0.18) ||
-           test::stroke(x, y, -0.3, 0.0, 0.25, 0.0, 0.18) ||
-           test::stroke(x, y, -0.3, -0.45, 0.35, -0.45, 0.18);
-  };
   const LandpadMatcher matcher;
   EXPECT_DOUBLE_EQ(matcher.params().min_score_at(10.0), matcher.params().min_score);
   EXPECT_DOUBLE_EQ(matcher.params().min_score_at(100.0), matcher.params().large_min_score);
@@ -409,14 +397,12 @@ TEST(Matcher, LargeCandidatesMustCorrelateBetter) {
   double e_best = -1.0, pad_worst = 2.0;
   while (views < 30) {
     const auto v = test::random_bottom_view(rng, kR);
-    const Eigen::Matrix3d C =
-        project_circle(test::rect_K(CameraId::kBottom), v.R_cam_pad, v.p_pad_in_cam, kR);
-    if (ellipse_from_conic(C)->b < 40.0) continue;
+    if (minor_px(v) < 40.0) continue;
     ++views;
     test::RenderOptions ro;
     ro.noise_sigma = 3.0;
     ro.seed = static_cast<unsigned>(views);
-    const auto e = match_view(matcher, v, design_e, ro);
+    const auto e = match_view(matcher, v, test::design_e, ro);
     e_above_paper += e.match.score >= matcher.params().min_score;
     e_accepted += e.match.is_landpad;
     e_best = std::max(e_best, e.match.score);

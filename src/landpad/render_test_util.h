@@ -136,6 +136,12 @@ inline bool design_t(double x, double y) {
   return ring(x, y) || (std::abs(y - 0.45) <= 0.1 && std::abs(x) <= 0.45) ||
          (std::abs(x) <= 0.1 && y >= -0.55 && y <= 0.45);
 }
+/// The scene's "E" glyph (render/scene.cpp): a bar and three arms.
+inline bool design_e(double x, double y) {
+  return ring(x, y) || stroke(x, y, -0.3, 0.45, -0.3, -0.45, 0.18) ||
+         stroke(x, y, -0.3, 0.45, 0.35, 0.45, 0.18) || stroke(x, y, -0.3, 0.0, 0.25, 0.0, 0.18) ||
+         stroke(x, y, -0.3, -0.45, 0.35, -0.45, 0.18);
+}
 inline bool design_o(double x, double y) {
   const double rho = std::hypot(x / 0.75, y);
   return ring(x, y) || (rho >= 0.38 && rho <= 0.58);

@@ -31,6 +31,15 @@ const char* to_string(Envelope e) {
 
 const char* default_scene(Envelope e) { return e == Envelope::kFar ? "hall" : "room"; }
 
+namespace {
+// Where a start may lie: inside the room, kStartWallMarginM from its walls.
+bool in_start_area(const render::Room& room, const Eigen::Vector2d& q) {
+  const double m = kStartWallMarginM;
+  return q.x() > room.min_m.x() + m && q.x() < room.max_m.x() - m && q.y() > room.min_m.y() + m &&
+         q.y() < room.max_m.y() - m;
+}
+}  // namespace
+
 EnvelopeRanges envelope_ranges(Envelope e) {
   switch (e) {
     case Envelope::kPaper:
@@ -53,8 +62,7 @@ std::string envelope_fits_scene(Envelope e, const render::Scene& scene) {
   const double dy = std::max(std::abs(pad.y() - (lo.y() + m)), std::abs(pad.y() - (hi.y() - m)));
   const double farthest = std::hypot(dx, dy);
   const EnvelopeRanges er = envelope_ranges(e);
-  const bool pad_inside =
-      pad.x() > lo.x() + m && pad.x() < hi.x() - m && pad.y() > lo.y() + m && pad.y() < hi.y() - m;
+  const bool pad_inside = in_start_area(scene.room, pad.head<2>());
   if (pad_inside && farthest >= er.distance_max_m) return {};
   return fmt::format(
       "the {} envelope starts up to {:.1f} m from the pad, but this scene's room "
@@ -80,9 +88,7 @@ SimLandingConfig eval_run_config(const SimLandingConfig& base, Envelope envelope
   // is at least `distance` away, which envelope_fits_scene checks for the envelope's farthest).
   const Eigen::Vector3d lo = c.scene->room.min_m, hi = c.scene->room.max_m;
   const double m = kStartWallMarginM;
-  auto inside = [&](const Eigen::Vector2d& q) {
-    return q.x() > lo.x() + m && q.x() < hi.x() - m && q.y() > lo.y() + m && q.y() < hi.y() - m;
-  };
+  auto inside = [&](const Eigen::Vector2d& q) { return in_start_area(c.scene->room, q); };
   auto start_at = [&](double dir) {
     return Eigen::Vector2d(pad.head<2>() -
                            distance * Eigen::Vector2d(std::cos(dir), std::sin(dir)));
