@@ -252,6 +252,11 @@ std::string PadDetectorParams::validate() const {
     return "refine_rejected_min_score must be in [-1, 1]";
   if (!(refine_accept_min_score >= -1 && refine_accept_min_score <= 1))
     return "refine_accept_min_score must be in [-1, 1]";
+  if (!(midline_rematch_below_b_px >= 0)) return "midline_rematch_below_b_px must be >= 0";
+  if (!(midline_rematch_min_score >= -1 && midline_rematch_min_score <= 1))
+    return "midline_rematch_min_score must be in [-1, 1]";
+  if (!(midline_rematch_from_score >= -2 && midline_rematch_from_score <= 1))
+    return "midline_rematch_from_score must be in [-2, 1]";
   if (auto e = ellipse.validate(); !e.empty()) return e;
   if (auto e = match.validate(); !e.empty()) return e;
   if (auto e = disambiguation.validate(); !e.empty()) return e;
@@ -327,6 +332,17 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
     return n > 0 ? sum / n : -1.0;
   };
 
+  // Step 3 on the solutions in their disambiguation's order (`ranked`, from rank_poses).
+  auto match_ranked = [&](const std::vector<CirclePose>& solutions,
+                          const std::vector<RankedPose>& ranked, double give_up) {
+    // (conic_pose gives 0 or 2 solutions: no allocation per candidate for their order.)
+    std::array<int, 2> order{};
+    const size_t n_order = std::min(ranked.size(), order.size());
+    for (size_t k = 0; k < n_order; ++k) order[k] = ranked[k].solution_index;
+    return matcher_.match(pad_image, K_rect, solutions, forward,
+                          std::span<const int>(order.data(), n_order), give_up);
+  };
+
   double match_ms = 0, pose_ms = 0;
   // The ellipses already matched (the first pass's best): the second pass's list holds them too.
   std::vector<Ellipse> tried;
@@ -356,8 +372,8 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // outside the inner edge the black ring.
       auto tp = Clock::now();
       const double inside = band_mean(el, 0.93), outside = band_mean(el, 1.07);
-      const bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
-      const double radius_used =
+      bool inner = inside >= 0 && outside >= 0 && inside > outside + 15.0;
+      double radius_used =
           inner ? params_.pad_radius_m * landpad_design::kRingInner : params_.pad_radius_m;
       std::vector<CirclePose> solutions =
           pad_solutions(el, K_rect, radius_used, params_.pad_radius_m);
@@ -377,16 +393,38 @@ DetectResult PadDetector::detect(const cv::Mat& raw, const DetectContext& ctx) {
       // preferred one first; the other is left when that one is hopeless
       // (PadDetectorParams::give_up_below_score).
       auto tm = Clock::now();
-      // (conic_pose gives 0 or 2 solutions: no allocation per candidate for their order.)
-      std::array<int, 2> order{};
-      const size_t n_order = std::min(ranked.size(), order.size());
-      for (size_t k = 0; k < n_order; ++k) order[k] = ranked[k].solution_index;
       const double give_up = el.b >= params_.refine_rejected_below_b_px
                                  ? params_.give_up_below_score
                                  : params_.give_up_small_below_score;
-      LandpadMatch match = matcher_.match(pad_image, K_rect, solutions, forward,
-                                          std::span<const int>(order.data(), n_order), give_up);
-      // Step 3a (not in the paper): a small candidate that the matcher rejects, but not by far,
+      LandpadMatch match = match_ranked(solutions, ranked, give_up);
+      // Step 3a (not in the paper): a small candidate that the matcher rejects is matched once
+      // more on the outer edge that the middle of its ring's band places
+      // (PadDetectorParams::midline_rematch_below_b_px). Its score does not replace the
+      // candidate's: step 3b's refinements go to the candidates the first match ranked.
+      if (!match.is_landpad && el.b < params_.midline_rematch_below_b_px &&
+          match.score >= params_.midline_rematch_from_score) {
+        if (const std::optional<Ellipse> mid =
+                ring_band_midline(el, inner ? landpad_design::kRingInner : 1.0, intensity)) {
+          Ellipse outer = *mid;
+          outer.a /= kRingBandMiddle;
+          outer.b /= kRingBandMiddle;
+          std::vector<CirclePose> sols =
+              pad_solutions(outer, K_rect, params_.pad_radius_m, params_.pad_radius_m);
+          std::vector<RankedPose> rk = rank_poses(sols, up, params_.disambiguation);
+          if (!sols.empty() && any_believable(rk, params_.max_distance_m)) {
+            LandpadMatch m = match_ranked(sols, rk, give_up);
+            if (m.is_landpad && m.score >= params_.midline_rematch_min_score) {
+              el = outer;
+              inner = false;
+              radius_used = params_.pad_radius_m;
+              solutions = std::move(sols);
+              ranked = std::move(rk);
+              match = std::move(m);
+            }
+          }
+        }
+      }
+      // Step 3b (not in the paper): a small candidate that the matcher rejects, but not by far,
       // gets its ellipse refined by the matcher itself (PadDetectorParams::refine_rejected_max).
       if (!match.is_landpad && el.b < params_.refine_rejected_below_b_px &&
           match.score >= params_.refine_rejected_min_score &&

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 #include <opencv2/imgproc.hpp>
+#include <optional>
 #include <string>
 
 #include "../landpad/render_test_util.h"
@@ -185,6 +186,18 @@ TEST(PadDetectorPose, AnObjectOverPartOfTheRingDoesNotMoveThePose) {
 // verified. (Here the single pass already finds 7 of them: the ellipse detector's own test
 // FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals; the cascade's
 // pad-keyed regions bring the 8 of the contour proposals to 11.)
+// The eval's world (the cluttered scene, the shipped calibrations) for cfg's sweep.
+std::optional<eval::SweepWorld> cluttered_world(const eval::SweepConfig& cfg, std::string* error) {
+  auto scene = render::load_scene(render::default_scene_path("cluttered"));
+  const auto front = load_camera_info(default_calibration_path(CameraId::kFront));
+  const auto bottom = load_camera_info(default_calibration_path(CameraId::kBottom));
+  if (!scene.ok() || !front.ok() || !bottom.ok()) {
+    *error = !scene.ok() ? scene.error() : !front.ok() ? front.error() : bottom.error();
+    return std::nullopt;
+  }
+  return eval::make_world(std::move(*scene), *front, *bottom, cfg.params, error);
+}
+
 TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
   PadDetectorParams single;
   single.ellipse.refine_upsample = 0;
@@ -202,18 +215,16 @@ TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
 // band's middle scaled to the outer edge is a detection of its own where steps 1-6 find nothing
 // (refine_dark_band_scale). Measured: 29 of 41 without either, 31 with the loops' regions, 35
 // with the bands too; no false frame in any; distance error median of the small pads found
-// 0.98 / 0.70 / 0.98 % (on all 1500 frames of the seed: 128 / 143 / 162 of 189).
+// 0.98 / 0.70 / 0.98 % (on all 1500 frames of the seed: 128 / 143 / 162 of 189). The rematch on
+// the band's middle (midline_rematch_below_b_px, a later change that found one more of these
+// without loops) is off, so that the loops and bands are measured alone.
 TEST(PadDetectorSmall, FindsMotionBlurredSmallPadsByTheirDarkLoops) {
-  auto scene = render::load_scene(render::default_scene_path("cluttered"));
-  ASSERT_TRUE(scene.ok()) << scene.error();
-  const auto front = load_camera_info(default_calibration_path(CameraId::kFront));
-  const auto bottom = load_camera_info(default_calibration_path(CameraId::kBottom));
-  ASSERT_TRUE(front.ok() && bottom.ok());
   eval::SweepConfig cfg;
   cfg.frames = 400;
   cfg.seed = 3;
+  cfg.detector.midline_rematch_below_b_px = 0.0;
   std::string error;
-  const auto world = eval::make_world(std::move(*scene), *front, *bottom, cfg.params, &error);
+  const auto world = cluttered_world(cfg, &error);
   ASSERT_TRUE(world) << error;
   struct Hits {
     int found = 0, small = 0, false_frames = 0;
@@ -338,6 +349,42 @@ TEST(RefineCandidateByMatch, RecoversAMisfitSmallPadAndKeepsRejectingDistractors
       EXPECT_FALSE(rc && rc->match.score >= accept) << name << " yaw " << yaw;
     }
   }
+}
+
+// The eval's sweep of seed 101, first 600 frames: where a sharp grazing view makes the ring's
+// band under a pixel thin across the minor axis, the first pass's edge lies 0.3-1 px outside the
+// ring, which at b of 4-6 px misplaces the H in the matcher's patch (frame 344: a true ring the
+// matcher verifies at 0.63 matched at 0.34 on the detected edge). Matched again on the outer
+// edge its band's middle places (PadDetectorParams::midline_rematch_below_b_px), more small pads
+// are verified, within the eval's tolerance, and no frame gains a false detection.
+TEST(PadDetectorSmall, TheBandsMiddleRematchesThinRingsTheFirstFitMisplaced) {
+  eval::SweepConfig cfg;
+  cfg.frames = 600;
+  cfg.seed = 101;
+  std::string error;
+  const auto world = cluttered_world(cfg, &error);
+  ASSERT_TRUE(world) << error;
+  struct Hits {
+    int small_found = 0, small = 0, false_frames = 0;
+  };
+  auto hits = [&](double rematch_below_b_px) {
+    cfg.detector.midline_rematch_below_b_px = rematch_below_b_px;
+    Hits h;
+    for (const auto& f : eval::run_sweep(*world, cfg)) {
+      h.false_frames += f.false_positives > 0;
+      if (!f.pad_visible || f.minor_px < 3 || f.minor_px >= 8 || f.view_angle_deg > 80) continue;
+      ++h.small;
+      h.small_found += f.detected;
+    }
+    return h;
+  };
+  const Hits off = hits(0.0);
+  const Hits on = hits(PadDetectorParams{}.midline_rematch_below_b_px);
+  std::printf(
+      "pads with b of 3-8 px found: %d of %d without the rematch, %d with; false frames %d / %d\n",
+      off.small_found, off.small, on.small_found, off.false_frames, on.false_frames);
+  EXPECT_GE(on.small_found, off.small_found + 2);
+  EXPECT_LE(on.false_frames, off.false_frames);
 }
 
 // The same views with the eval's distractors instead of the landpad (a plain ring, a disc,

@@ -89,6 +89,23 @@ struct PadDetectorParams {
   /// 100: match 0.99 -> 0.87-0.89 ms, total 2.92 -> 2.71-2.80 ms (two alternating pairs).
   double give_up_small_below_score = 0.2;
   double refine_rejected_below_b_px = 10.0;  ///< px
+  /// Rematch on the band's middle (not in the paper): a candidate with b below this that the
+  /// matcher rejects with a score of at least midline_rematch_from_score is matched once more on
+  /// the outer edge that the middle of its ring's band places (ring_band_midline, scaled by 2 / (1
+  /// + kRingInner)), and verified there with at least midline_rematch_min_score (and the matcher's
+  /// own rule). Where a sharp grazing view makes the band under a pixel thin across the minor axis,
+  /// the first pass's edge lies 0.3-1 px outside the ring (the pre-blur's width, not the band's),
+  /// and at b of 5 px that misplaces the H (eval detect seed 101: true rings verified at 0.86
+  /// matched at 0.38 on the detected edge). `alight eval detect --n 1500`, seeds 1-24: 5-8 px
+  /// recall pooled 92.1 -> 92.9 % (seeds under 90 %: 4 -> 1, none lower), b >= 8 px and the frames
+  /// with a false detection (16) unchanged; accepted at the matcher's rule alone (0.6), 93.4 % but
+  /// 29 false frames (rings with other letters 4 m away, blurred, at 0.61). The first score's floor
+  /// keeps its cost: `alight bench detect --frames 200`, match 0.94 -> 1.17 ms without it, 0.97 ms
+  /// with it (total 2.83-2.87 -> 2.86 ms), the recall the same on 8 of those seeds (a floor of
+  /// 0.25 lost one pad). 0 = off. [px]
+  double midline_rematch_below_b_px = 10.0;
+  double midline_rematch_min_score = 0.65;   ///< NCC
+  double midline_rematch_from_score = 0.15;  ///< NCC
   double refine_rejected_min_score = 0.25;   ///< NCC
   /// The refined candidate is accepted only with at least this NCC (above the matcher's
   /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
