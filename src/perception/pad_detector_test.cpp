@@ -182,10 +182,6 @@ TEST(PadDetectorPose, AnObjectOverPartOfTheRingDoesNotMoveThePose) {
   EXPECT_EQ(checked, 3);
 }
 
-// The small bin of issue 2 (5 <= b < 8 px), end to end: most of these pads are found and
-// verified. (Here the single pass already finds 7 of them: the ellipse detector's own test
-// FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals; the cascade's
-// pad-keyed regions bring the 8 of the contour proposals to 11.)
 // The eval's world (the cluttered scene, the shipped calibrations) for cfg's sweep.
 std::optional<eval::SweepWorld> cluttered_world(const eval::SweepConfig& cfg, std::string* error) {
   auto scene = render::load_scene(render::default_scene_path("cluttered"));
@@ -198,6 +194,10 @@ std::optional<eval::SweepWorld> cluttered_world(const eval::SweepConfig& cfg, st
   return eval::make_world(std::move(*scene), *front, *bottom, cfg.params, error);
 }
 
+// The small bin of issue 2 (5 <= b < 8 px), end to end: most of these pads are found and
+// verified. (Here the single pass already finds 7 of them: the ellipse detector's own test
+// FindsSmallThinRingOfAnObliquePad covers the second pass's contour proposals; the cascade's
+// pad-keyed regions bring the 8 of the contour proposals to 11.)
 TEST(PadDetectorSmall, FindsPadsWithMinorSemiAxisFiveToEightPixels) {
   PadDetectorParams single;
   single.ellipse.refine_upsample = 0;

@@ -89,6 +89,11 @@ struct PadDetectorParams {
   /// 100: match 0.99 -> 0.87-0.89 ms, total 2.92 -> 2.71-2.80 ms (two alternating pairs).
   double give_up_small_below_score = 0.2;
   double refine_rejected_below_b_px = 10.0;  ///< px
+  double refine_rejected_min_score = 0.25;   ///< NCC
+  /// The refined candidate is accepted only with at least this NCC (above the matcher's
+  /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
+  /// too (at 0.6, a checkerboard box at 5.6 m passed with 0.62).
+  double refine_accept_min_score = 0.7;
   /// Rematch on the band's middle (not in the paper): a candidate with b below this that the
   /// matcher rejects with a score of at least midline_rematch_from_score is matched once more on
   /// the outer edge that the middle of its ring's band places (ring_band_midline, scaled by 2 / (1
@@ -100,17 +105,13 @@ struct PadDetectorParams {
   /// recall pooled 92.1 -> 92.9 % (seeds under 90 %: 4 -> 1, none lower), b >= 8 px and the frames
   /// with a false detection (16) unchanged; accepted at the matcher's rule alone (0.6), 93.4 % but
   /// 29 false frames (rings with other letters 4 m away, blurred, at 0.61). The first score's floor
-  /// keeps its cost: `alight bench detect --frames 200`, match 0.94 -> 1.17 ms without it, 0.97 ms
-  /// with it (total 2.83-2.87 -> 2.86 ms), the recall the same on 8 of those seeds (a floor of
-  /// 0.25 lost one pad). 0 = off. [px]
+  /// keeps its cost: `alight bench detect --frames 200`, alternating runs, match 0.94-0.98 ->
+  /// 0.98-0.99 ms, total 2.82-2.91 -> 2.86-2.91 ms (without the floor match 1.17 ms, total
+  /// 3.07 ms); the recall the same on 8 of those seeds (a floor of 0.25 lost one pad). 0 = off.
+  /// [px]
   double midline_rematch_below_b_px = 10.0;
   double midline_rematch_min_score = 0.65;   ///< NCC
   double midline_rematch_from_score = 0.15;  ///< NCC
-  double refine_rejected_min_score = 0.25;   ///< NCC
-  /// The refined candidate is accepted only with at least this NCC (above the matcher's
-  /// min_score): the search picks the best of dozens of ellipses, which lifts a non-pad's score
-  /// too (at 0.6, a checkerboard box at 5.6 m passed with 0.62).
-  double refine_accept_min_score = 0.7;
   /// Pose from the ring's band (not in the paper): the pose comes from the middle of the ring's
   /// black band (the centroid of its darkness across it, at 64 angles: ring_band_midline in
   /// pad_detector.cpp), taken for the circle of radius (1 + kRingInner) / 2 r, instead of from
