@@ -28,6 +28,14 @@ double minor_px(const test::PadView& v) {
       ->b;
 }
 
+/// The tests' render options: sensor noise of 3 grey levels, drawn from `seed`.
+test::RenderOptions noisy(unsigned seed) {
+  test::RenderOptions ro;
+  ro.noise_sigma = 3.0;
+  ro.seed = seed;
+  return ro;
+}
+
 struct ViewResult {
   LandpadMatch match;
   double true_yaw_deg = 0.0;
@@ -76,9 +84,7 @@ TEST(Matcher, FineRefinementGateKeepsPadsAndRejectsDistractors) {
     const auto v = test::random_forward_view(rng, kR, 80.0, 0.15);
     if (minor_px(v) < 8.0) continue;
     ++pads;
-    test::RenderOptions ro;
-    ro.noise_sigma = 3.0;
-    ro.seed = static_cast<unsigned>(pads);
+    const test::RenderOptions ro = noisy(static_cast<unsigned>(pads));
     const auto g = match_view(gated, v, test::design_landpad, ro);
     const auto f = match_view(full, v, test::design_landpad, ro);
     EXPECT_EQ(g.match.is_landpad, f.match.is_landpad);
@@ -257,9 +263,7 @@ TEST(Matcher, ShadowAcrossThePadIsFlattenedAway) {
     const auto e = ellipse_from_conic(C);
     if (e->b < 10.0) continue;
     ++n;
-    test::RenderOptions ro;
-    ro.noise_sigma = 3.0;
-    ro.seed = static_cast<unsigned>(n);
+    const test::RenderOptions ro = noisy(static_cast<unsigned>(n));
     const cv::Mat img =
         shade(test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR, test::design_landpad, ro), e->cx,
               e->cy, angle(rng), 0.45);
@@ -373,9 +377,7 @@ TEST(Matcher, RejectsDistractors) {
     double worst = -1.0;
     int accepted = 0;
     for (size_t i = 0; i < views.size(); ++i) {
-      test::RenderOptions ro;
-      ro.noise_sigma = 3.0;
-      ro.seed = static_cast<unsigned>(i);
+      const test::RenderOptions ro = noisy(static_cast<unsigned>(i));
       const auto r = match_view(matcher, views[i], d.design, ro);
       worst = std::max(worst, r.match.score);
       accepted += r.match.is_landpad ? 1 : 0;
@@ -399,9 +401,7 @@ TEST(Matcher, LargeCandidatesMustCorrelateBetter) {
     const auto v = test::random_bottom_view(rng, kR);
     if (minor_px(v) < 40.0) continue;
     ++views;
-    test::RenderOptions ro;
-    ro.noise_sigma = 3.0;
-    ro.seed = static_cast<unsigned>(views);
+    const test::RenderOptions ro = noisy(static_cast<unsigned>(views));
     const auto e = match_view(matcher, v, test::design_e, ro);
     e_above_paper += e.match.score >= matcher.params().min_score;
     e_accepted += e.match.is_landpad;
@@ -435,9 +435,7 @@ TEST(Matcher, EvaluatesInTheGivenOrderAndGivesUpAfterAHopelessSolution) {
     for (int i = 0; i < 2; ++i)
       if ((sols[i].n_in_cam - v.R_cam_pad.col(2)).norm() < 1e-6) truth = i;
     const Eigen::Vector3d f = forward_in_camera(v.camera);
-    test::RenderOptions ro;
-    ro.noise_sigma = 3.0;
-    ro.seed = static_cast<unsigned>(views);
+    const test::RenderOptions ro = noisy(static_cast<unsigned>(views));
     const cv::Mat pad =
         test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR, test::design_landpad, ro);
     const cv::Mat tex = test::render_pad(K, v.R_cam_pad, v.p_pad_in_cam, kR,
